@@ -1,0 +1,20 @@
+"""pyomo-robocop: trajectory optimisation with contacts and collision avoidance, built on Pyomo.
+
+Typical use::
+
+    import pyomo_robocop as prc
+    tr = prc.transcribe(MyProblem(), roots="radau", ncolloc=1)   # plain Pyomo model in tr.model
+    res = prc.solve(tr, options={"tol": 1e-6})                  # ipopt executable through .nl
+    print(res.summary()); res.plot("plot.png")
+"""
+
+from pyomo_robocop.model import Transcription, transcribe
+from pyomo_robocop.problem import ProblemError
+from pyomo_robocop.results import Result
+from pyomo_robocop.solve import IpoptNotFoundError, ModelNotReadyError, find_ipopt, run_ipopt, solve
+
+__all__ = [
+    "IpoptNotFoundError", "ModelNotReadyError", "ProblemError", "Result", "Transcription", "find_ipopt",
+    "run_ipopt", "solve", "transcribe",
+]
+__version__ = "0.1.0"

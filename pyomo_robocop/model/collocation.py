@@ -1,0 +1,60 @@
+"""Collocation roots and quadrature weights on the unit element, to machine precision.
+
+The reference stores truncated root tables (spec §2.3); we compute them.  Weights are
+``w_k = ∫_0^1 ℓ_k(τ) dτ`` with ``ℓ_k`` the Lagrange basis on the K collocation roots, i.e. the Radau IIA
+and Gauss–Legendre quadrature weights — the rule under which the reference objective values hold
+(Radau K = 1 is the right-endpoint rule, which gives the pendulum's 19.8856; a trapezoid rule gives 20.13).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.polynomial import legendre as npleg
+
+SCHEMES = ("radau", "legendre", "implicit_euler", "explicit_euler")
+MAX_POINTS = 5
+ALIASES = {"explicit": "explicit_euler", "implicit": "implicit_euler"}
+
+
+def canonical_scheme(roots: str, ncolloc: int) -> str:
+    """Checked scheme name; raises ``ValueError`` naming the allowed values."""
+    name = ALIASES.get(str(roots).lower(), str(roots).lower())
+    if name not in SCHEMES:
+        raise ValueError(f"roots={roots!r} is not one of {', '.join(SCHEMES)} (or 'explicit')")
+    if isinstance(ncolloc, bool) or int(ncolloc) != ncolloc:
+        raise ValueError(f"ncolloc={ncolloc!r} must be an integer")
+    if name in ("radau", "legendre") and not 1 <= ncolloc <= MAX_POINTS:
+        raise ValueError(f"ncolloc={ncolloc} must be between 1 and {MAX_POINTS} for {name} collocation")
+    if name.endswith("euler") and ncolloc != 1:
+        raise ValueError(f"ncolloc={ncolloc}: {name} has exactly one point per element (use ncolloc=1)")
+    return name
+
+
+def collocation_roots(scheme: str, ncolloc: int) -> np.ndarray:
+    """The K collocation points on [0, 1] (r_1 … r_K, excluding r_0 = 0), ascending."""
+    k = ncolloc
+    if scheme == "legendre":
+        x = npleg.leggauss(k)[0]
+    elif scheme == "radau":
+        # right Radau points: roots of P_{K-1} - P_K on [-1, 1] (they include +1)
+        coef = np.zeros(k + 1)
+        coef[k - 1], coef[k] = 1.0, -1.0
+        x = np.real(npleg.legroots(coef)) if k > 1 else np.array([1.0])
+    elif scheme == "implicit_euler":
+        x = np.array([1.0])
+    elif scheme == "explicit_euler":
+        x = np.array([-1.0])
+    else:
+        raise ValueError(scheme)
+    return np.sort((x + 1.0) / 2.0)
+
+
+def quadrature_weights(roots: np.ndarray) -> np.ndarray:
+    """Weights ∫_0^1 ℓ_k(τ) dτ of the interpolatory rule on ``roots`` (exact for degree < K)."""
+    k = len(roots)
+    if k == 1:
+        return np.array([1.0])
+    # solve the moment equations Σ_k w_k r_k^j = 1/(j+1), j = 0 … K-1
+    vander = np.vander(roots, k, increasing=True).T
+    moments = 1.0 / np.arange(1, k + 1)
+    return np.linalg.solve(vander, moments)

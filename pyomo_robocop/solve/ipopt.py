@@ -1,0 +1,143 @@
+"""One Ipopt solve of a Pyomo model through the AMPL executable (``.nl`` file, Pyomo's SolverFactory).
+
+:func:`run_ipopt` writes the model, runs the executable, loads the point back when Ipopt returned one and
+reports what happened as an :class:`IpoptRun`.  The status is read from Ipopt's own ``EXIT:`` line, so a
+solve that stopped on an iteration limit, converged only to the acceptable level or failed is never
+reported as optimal.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import pyomo.environ as pe
+from pyomo.mpec import Complementarity
+
+from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
+
+# Ipopt EXIT messages → our status names
+_EXIT_STATUS = (
+    ("Optimal Solution Found", "optimal"),
+    ("Solved To Acceptable Level", "acceptable"),
+    ("Maximum Number of Iterations Exceeded", "max_iterations"),
+    ("Maximum CPU time exceeded", "time_limit"),
+    ("Maximum wallclock time exceeded", "time_limit"),
+    ("Converged to a point of local infeasibility", "infeasible"),
+    ("Feasible point for square problem found", "optimal"),
+)
+
+# options that appeared after Ipopt 3.11 and would make the 3.11 driver stop with "Unknown option"
+_OPTIONS_SINCE_3_14 = {"max_wall_time": "max_cpu_time"}
+
+
+class ModelNotReadyError(ValueError):
+    """The model holds components Ipopt cannot take (e.g. untransformed complementarity conditions)."""
+
+
+@dataclass
+class IpoptRun:
+    """Outcome of one Ipopt run.
+
+    ``status``: ``optimal``, ``acceptable``, ``max_iterations``, ``time_limit``, ``infeasible``, ``failed``
+    or ``error``; ``message`` Ipopt's EXIT line (or why there was none); ``iterations``; ``objective``
+    (None when no point was loaded); ``timing`` seconds: ``solve_total`` (write + process + read back) and,
+    where Ipopt printed them, ``ipopt_cpu`` and ``function_evaluations``; ``log`` the full Ipopt output.
+    """
+
+    status: str
+    message: str
+    iterations: int | None
+    objective: float | None
+    timing: dict[str, float] = field(default_factory=dict)
+    log: str = ""
+    executable: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.status == "optimal"
+
+
+def check_model_ready(model: pe.Block) -> None:
+    """Raise :class:`ModelNotReadyError` when active complementarity conditions remain in ``model``."""
+    for comp in model.component_objects(Complementarity, active=True, descend_into=True):
+        if any(cd.active for cd in comp.values()):
+            raise ModelNotReadyError(
+                f"{comp.name} is a pyomo.mpec Complementarity: the ipopt executable cannot take complementarity "
+                "rows. Relax it first, e.g. TransformationFactory('robocop.complementarity').apply_to(model), "
+                "or solve with pyomo_robocop.solve_mpcc(...)."
+            )
+
+
+def _adapt_options(options: dict[str, Any], exe: IpoptExecutable) -> dict[str, Any]:
+    out = dict(options)
+    if exe.version < (3, 14):
+        for new, old in _OPTIONS_SINCE_3_14.items():
+            if new in out:
+                out[old] = out.pop(new)
+    return out
+
+
+def _parse_log(log: str) -> tuple[str, str, int | None, dict[str, float]]:
+    exit_match = re.search(r"EXIT:\s*(.+)", log)
+    iterations = re.search(r"Number of Iterations\.+:\s*(\d+)", log)
+    timing = {}
+    for key, pattern in (
+        ("ipopt_cpu", r"Total (?:CPU secs|seconds) in IPOPT \(w/o function evaluations\)\s*=\s*([\d.eE+-]+)"),
+        ("function_evaluations", r"Total (?:CPU secs|seconds) in NLP function evaluations\s*=\s*([\d.eE+-]+)"),
+    ):
+        found = re.search(pattern, log)
+        if found:
+            timing[key] = float(found.group(1))
+    if not exit_match:
+        tail = log.strip().splitlines()[-3:] if log.strip() else ["(no output)"]
+        return "error", "ipopt stopped without an EXIT line: " + " | ".join(tail), None, timing
+    message = exit_match.group(1).strip()
+    status = next((name for text, name in _EXIT_STATUS if text.lower() in message.lower()), "failed")
+    return status, message, int(iterations.group(1)) if iterations else None, timing
+
+
+def run_ipopt(
+    model: pe.Block,
+    options: dict[str, Any] | None = None,
+    executable: IpoptExecutable | None = None,
+) -> IpoptRun:
+    """Solve ``model`` (its active objective and constraints) with the ipopt executable.
+
+    ``options`` are Ipopt options passed through (e.g. ``{"tol": 1e-6}``).  Suffix components declared on
+    the model (``dual``, ``ipopt_zL_in`` …) are exchanged as Pyomo does for any ASL solver.  The model's
+    variables hold Ipopt's final point afterwards whenever Ipopt returned one (also for non-optimal exits,
+    so the point can be inspected).
+    """
+    check_model_ready(model)
+    exe = executable or find_ipopt()
+    opts = _adapt_options(options or {}, exe)
+    solver = pe.SolverFactory("ipopt", executable=exe.path)
+    fd, logfile = tempfile.mkstemp(prefix="robocop-ipopt-", suffix=".log")
+    os.close(fd)
+    start = time.perf_counter()
+    try:
+        results = solver.solve(
+            model, options=opts, logfile=logfile, load_solutions=False, tee=False
+        )
+        with open(logfile) as fh:
+            log = fh.read()
+    except (RuntimeError, ValueError) as err:  # Pyomo's error for a crashed executable or unreadable .sol
+        with open(logfile) as fh:
+            log = fh.read()
+        return IpoptRun("error", f"ipopt run failed: {err}", None, None,
+                        {"solve_total": time.perf_counter() - start}, log, exe.path)
+    finally:
+        os.unlink(logfile)
+    status, message, iterations, timing = _parse_log(log)
+    objective = None
+    if len(results.solution) > 0:
+        model.solutions.load_from(results)
+        active = list(model.component_data_objects(pe.Objective, active=True))
+        objective = float(pe.value(active[0])) if active else None
+    timing["solve_total"] = time.perf_counter() - start
+    return IpoptRun(status, message, iterations, objective, timing, log, exe.path)
