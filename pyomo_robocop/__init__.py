@@ -14,7 +14,14 @@ from pyomo_robocop.results import Result
 from pyomo_robocop.solve import IpoptNotFoundError, ModelNotReadyError, find_ipopt, run_ipopt, solve
 
 __all__ = [
-    "IpoptNotFoundError", "ModelNotReadyError", "ProblemError", "Result", "Transcription", "find_ipopt",
-    "run_ipopt", "solve", "transcribe",
+    "IpoptNotFoundError",
+    "ModelNotReadyError",
+    "ProblemError",
+    "Result",
+    "Transcription",
+    "find_ipopt",
+    "run_ipopt",
+    "solve",
+    "transcribe",
 ]
 __version__ = "0.1.0"

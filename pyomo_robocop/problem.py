@@ -124,8 +124,7 @@ class ProblemData:
         info = self.problem.get_info()
         if info is None or len(info) != 9:
             raise ProblemError(
-                "get_info() must return (n_d, n_a, n_u, n_p, n_cc, T, times, nnz_jac, nnz_hess), "
-                f"got {info!r}"
+                f"get_info() must return (n_d, n_a, n_u, n_p, n_cc, T, times, nnz_jac, nnz_hess), got {info!r}"
             )
         names = ("n_d", "n_a", "n_u", "n_p", "n_cc", "T")
         values = []

@@ -115,8 +115,9 @@ def transcribe(problem: Any, roots: str = "radau", ncolloc: int = 1) -> Transcri
     discretised = time.perf_counter()
 
     points = _classify_points(sorted(b.t), data.times, scheme, ncolloc)
-    tr = Transcription(m, problem, data, scheme, ncolloc, points, quadrature_weights(
-        collocation_roots(scheme, ncolloc)))
+    tr = Transcription(
+        m, problem, data, scheme, ncolloc, points, quadrature_weights(collocation_roots(scheme, ncolloc))
+    )
     _set_bounds_and_guess(tr)
     _add_residuals(tr)
     _add_complementarity(tr)
@@ -184,8 +185,11 @@ def _state_bounds_row(tr: Transcription, j: int, pt: Point) -> tuple[np.ndarray,
 def _set_bounds_and_guess(tr: Transcription) -> None:
     b, d, s = tr.block, tr.data, tr.sizes
     n_d, n_a = s.n_d, s.n_a
-    blocks = ((b.dxdt, slice(n_d, 2 * n_d)), (b.y, slice(2 * n_d, 2 * n_d + n_a)),
-              (b.u, slice(2 * n_d + n_a, s.n_var)))
+    blocks = (
+        (b.dxdt, slice(n_d, 2 * n_d)),
+        (b.y, slice(2 * n_d, 2 * n_d + n_a)),
+        (b.u, slice(2 * n_d + n_a, s.n_var)),
+    )
     for j, pt in enumerate(tr.points):
         lb, ub, e_guess = _state_bounds_row(tr, j, pt)
         for i in range(n_d):
@@ -302,8 +306,10 @@ def _add_objective(tr: Transcription) -> None:
     for pt in tr.collocation_points:
         h = times[pt.element + 1] - times[pt.element]
         k = 0 if tr.scheme.endswith("euler") else pt.k - 1
-        density = unwrap(problem.objective(_user_time(tr, pt), *_point_arrays(tr, pt.time), params),
-                         f"objective(t={pt.time:g})")
+        density = unwrap(
+            problem.objective(_user_time(tr, pt), *_point_arrays(tr, pt.time), params),
+            f"objective(t={pt.time:g})",
+        )
         terms.append(h * tr.weights[k] * density)
     b.running_cost = pe.Expression(expr=sum(terms))
     mayer = 0.0

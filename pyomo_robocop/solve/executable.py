@@ -58,10 +58,10 @@ def _candidates() -> list[tuple[str, str]]:
     return found
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _probe(path: str) -> tuple[tuple[int, ...], str]:
     try:
-        proc = subprocess.run([path, "-v"], capture_output=True, text=True, timeout=60)
+        proc = subprocess.run([path, "-v"], check=False, capture_output=True, text=True, timeout=60)
     except (OSError, subprocess.TimeoutExpired) as err:
         raise IpoptNotFoundError(f"{path} could not be run ({err}). {INSTALL_HINT}") from None
     text = proc.stdout + proc.stderr

@@ -88,7 +88,10 @@ def _parse_log(log: str) -> tuple[str, str, int | None, dict[str, float]]:
     timing = {}
     for key, pattern in (
         ("ipopt_cpu", r"Total (?:CPU secs|seconds) in IPOPT \(w/o function evaluations\)\s*=\s*([\d.eE+-]+)"),
-        ("function_evaluations", r"Total (?:CPU secs|seconds) in NLP function evaluations\s*=\s*([\d.eE+-]+)"),
+        (
+            "function_evaluations",
+            r"Total (?:CPU secs|seconds) in NLP function evaluations\s*=\s*([\d.eE+-]+)",
+        ),
     ):
         found = re.search(pattern, log)
         if found:
@@ -121,16 +124,21 @@ def run_ipopt(
     os.close(fd)
     start = time.perf_counter()
     try:
-        results = solver.solve(
-            model, options=opts, logfile=logfile, load_solutions=False, tee=False
-        )
+        results = solver.solve(model, options=opts, logfile=logfile, load_solutions=False, tee=False)
         with open(logfile) as fh:
             log = fh.read()
     except (RuntimeError, ValueError) as err:  # Pyomo's error for a crashed executable or unreadable .sol
         with open(logfile) as fh:
             log = fh.read()
-        return IpoptRun("error", f"ipopt run failed: {err}", None, None,
-                        {"solve_total": time.perf_counter() - start}, log, exe.path)
+        return IpoptRun(
+            "error",
+            f"ipopt run failed: {err}",
+            None,
+            None,
+            {"solve_total": time.perf_counter() - start},
+            log,
+            exe.path,
+        )
     finally:
         os.unlink(logfile)
     status, message, iterations, timing = _parse_log(log)

@@ -12,8 +12,9 @@ from pyomo_robocop.solve.ipopt import run_ipopt
 DEFAULT_OPTIONS = {"tol": 1e-6}  # the reference mains' setting (spec §3.4)
 
 
-def solve(tr: Transcription, options: dict[str, Any] | None = None,
-          executable: IpoptExecutable | None = None) -> Result:
+def solve(
+    tr: Transcription, options: dict[str, Any] | None = None, executable: IpoptExecutable | None = None
+) -> Result:
     """Solve ``tr.model`` with the ipopt executable; Ipopt ``options`` override ``DEFAULT_OPTIONS``.
 
     Returns a :class:`Result` whose status is ``"optimal"`` only when Ipopt reported an optimal solution.
