@@ -58,3 +58,24 @@ def quadrature_weights(roots: np.ndarray) -> np.ndarray:
     vander = np.vander(roots, k, increasing=True).T
     moments = 1.0 / np.arange(1, k + 1)
     return np.linalg.solve(vander, moments)
+
+
+def lagrange_tables(scheme: str, ncolloc: int) -> tuple[np.ndarray, np.ndarray]:
+    """Derivative matrix and continuity row of the element polynomial on the nodes ``[0, r_1 … r_K]``.
+
+    Returns ``(D, ell1)`` with ``D[j, k-1] = l_j'(r_k)`` (shape (K+1, K)) and ``ell1[j] = l_j(1)``, so that
+    ``xdot_k = (1/h) Σ_j D[j, k-1] x_j`` and ``x_next = Σ_j ell1[j] x_j``.  Explicit Euler uses the forward
+    difference ``D = [[-1], [1]]`` and takes ``x_1`` as the next state (spec §2.3).
+    """
+    if scheme == "explicit_euler":
+        return np.array([[-1.0], [1.0]]), np.array([0.0, 1.0])
+    nodes = np.concatenate([[0.0], collocation_roots(scheme, ncolloc)])
+    n = len(nodes)
+    D = np.empty((n, n - 1))
+    ell1 = np.empty(n)
+    for j in range(n):
+        others = np.delete(nodes, j)
+        basis = np.poly1d(others, r=True) / np.prod(nodes[j] - others)
+        D[j] = np.polyder(basis)(nodes[1:])
+        ell1[j] = basis(1.0)
+    return D, ell1

@@ -1,21 +1,24 @@
-"""User problem class → discretised Pyomo DAE block.
+"""User problem class → discretised Pyomo model.
 
-:func:`transcribe` builds an ordinary Pyomo model ``m`` with one block ``m.ocp``:
+:func:`transcribe` builds an ordinary Pyomo ``ConcreteModel`` ``m`` with one block ``m.ocp``, in one of two
+layouts (``method=``):
 
-``t``      ContinuousSet over the user's ``times`` (element boundaries), collocation points added by pyomo.dae
-``x``      Var[t, i]  differential states (i < n_d)
-``dxdt``   DerivativeVar of ``x`` — the reference's separate ``xdot`` variable
-``y``      Var[t, i]  algebraic variables;  ``u`` Var[t, i] controls;  ``p`` Var[i] time-invariant parameters
-``dae``    Constraint[t, r]  the user residuals, active at the collocation points only
-``cc``     pyomo.mpec Complementarity[t, i] for declared pairs (relaxed by ``robocop.complementarity``)
-``running_cost``  Expression: Σ_elements Σ_k h·w_k·L(t_k, …) (the scheme's own quadrature)
-``mayer_cost``    Expression;  ``objective``  Objective = running_cost + mayer_cost
+``"direct"`` (default) — the reference's NLP layout (spec §2.2–§2.8), written straight into Pyomo:
+    ``x[e, k, i]`` (k = 0 … K: the element's left state and its collocation points), ``xf[i]`` final state,
+    ``dxdt[e, k, i]``, ``y[e, k, i]``, ``u[e, k, i]`` (k = 1 … K), ``p[i]``; rows ``deriv`` (state-derivative
+    relations), ``continuity``, ``dae`` (user residuals).  Same variables, rows and bounds as PyRoboCOP, so
+    Ipopt takes the same path and reaches the same local optima.
 
-Discretisation is pyomo.dae's (``dae.collocation`` for Radau/Legendre, ``dae.finite_difference`` for the two
-Euler schemes).  Bounds of the user become *variable* bounds (rows cost Ipopt 53–71 % more time), the initial
-state is fixed, and variables at points where the scheme imposes no residual (t = 0 for Radau, element
-boundaries for Legendre, the final point for explicit Euler) take part in no constraint; the ``.nl`` writer
-drops them.  After :func:`transcribe` the model is plain Pyomo: add constraints to ``tr.block`` freely.
+``"pyomo.dae"`` — a ``ContinuousSet`` ``t`` and ``DerivativeVar`` ``dxdt``, discretised by pyomo.dae's
+    ``dae.collocation`` (Radau, Legendre) or ``dae.finite_difference`` (implicit/explicit Euler); ``x``,
+    ``y``, ``u`` are indexed ``[t, i]``.  The element-boundary copies of the state are merged with the
+    previous collocation point, so the NLP is smaller but not identical to the reference's.
+
+Both layouts carry ``dae`` (residuals at the collocation points), ``cc`` (pyomo.mpec ``Complementarity``
+for declared pairs, relaxed by ``robocop.complementarity``), ``running_cost`` (Σ_e Σ_k h·w_k·L — the
+scheme's own quadrature), ``mayer_cost`` and ``objective``.  User bounds become *variable* bounds (rows
+cost Ipopt 53–71 % more time), the initial state is fixed.  After :func:`transcribe` the model is plain
+Pyomo: add constraints to ``tr.block`` freely.
 """
 
 from __future__ import annotations
@@ -29,9 +32,16 @@ import pyomo.environ as pe
 from pyomo.dae import ContinuousSet, DerivativeVar
 from pyomo.mpec import Complementarity, complements
 
-from pyomo_robocop.model.collocation import canonical_scheme, collocation_roots, quadrature_weights
+from pyomo_robocop.model.collocation import (
+    canonical_scheme,
+    collocation_roots,
+    lagrange_tables,
+    quadrature_weights,
+)
 from pyomo_robocop.model.symbolic import Sym, unwrap, wrap_array
 from pyomo_robocop.problem import ProblemData, ProblemError, Sizes, has_hook
+
+METHODS = ("direct", "pyomo.dae")
 
 _PYOMO_SCHEME = {
     "radau": ("dae.collocation", "LAGRANGE-RADAU"),
@@ -43,20 +53,27 @@ _PYOMO_SCHEME = {
 
 @dataclass(frozen=True)
 class Point:
-    """One discretisation point: its time, element, index inside the element (0 = left boundary)."""
+    """One discretisation point.
+
+    ``time``; ``element`` e and ``k`` (0 = the element's left state, 1 … K its collocation points, the
+    final state is element T, k 0); ``collocation`` is True where residuals and running cost are imposed;
+    ``key`` indexes the point's variables in the block (a time for pyomo.dae, ``(e, k)`` for direct).
+    """
 
     time: float
     element: int
     k: int
-    collocation: bool  # True where the user residuals and the running cost are imposed
+    collocation: bool
+    key: Any
 
 
 @dataclass
 class Transcription:
     """A discretised optimal-control model and the map from its points to the user's elements.
 
-    ``model`` is the Pyomo ConcreteModel, ``block`` its ``ocp`` block, ``points`` every time point in order,
-    ``weights`` the quadrature weights (length ncolloc), ``timing`` seconds spent in build and discretise.
+    ``model`` the Pyomo ConcreteModel, ``block`` its ``ocp`` block; ``points`` the points that carry a state
+    (in time order; for the direct layout the copies x_{e,0} of Radau/Euler are left out, they equal the
+    previous point); ``weights`` the quadrature weights; ``timing`` seconds spent in build and discretise.
     """
 
     model: pe.ConcreteModel
@@ -64,6 +81,7 @@ class Transcription:
     data: ProblemData
     scheme: str
     ncolloc: int
+    method: str
     points: list[Point]
     weights: np.ndarray
     timing: dict[str, float] = field(default_factory=dict)
@@ -80,51 +98,162 @@ class Transcription:
     def collocation_points(self) -> list[Point]:
         return [pt for pt in self.points if pt.collocation]
 
+    def state_vars(self, pt: Point) -> list:
+        """The n_d state variables at ``pt``."""
+        b, n = self.block, self.sizes.n_d
+        if self.method == "direct" and pt.element == self.sizes.T:
+            return [b.xf[i] for i in range(n)]
+        key = pt.key if isinstance(pt.key, tuple) else (pt.key,)
+        return [b.x[(*key, i)] for i in range(n)]
 
-def transcribe(problem: Any, roots: str = "radau", ncolloc: int = 1) -> Transcription:
+    def collocation_time(self, pt: Point) -> float:
+        """Time handed to objective/constraint at ``pt``: its collocation time (explicit Euler: the start
+        of the element, where its residuals are evaluated)."""
+        if self.scheme == "explicit_euler":
+            return float(self.data.times[pt.element])
+        return float(pt.time)
+
+    def point_vars(self, pt: Point) -> tuple[list, list, list, list]:
+        """(x, xdot, y, u) variables seen by the user functions at collocation point ``pt``.
+
+        Explicit Euler evaluates the residuals and the cost with the element's *left* state (spec §2.5).
+        """
+        b, s = self.block, self.sizes
+        key = pt.key if isinstance(pt.key, tuple) else (pt.key,)
+        if self.scheme == "explicit_euler" and self.method == "direct":
+            x = [b.x[pt.element, 0, i] for i in range(s.n_d)]
+        else:
+            x = self.state_vars(pt)
+        return (
+            x,
+            [b.dxdt[(*key, i)] for i in range(s.n_d)],
+            [b.y[(*key, i)] for i in range(s.n_a)],
+            [b.u[(*key, i)] for i in range(s.n_u)],
+        )
+
+
+def transcribe(problem: Any, roots: str = "radau", ncolloc: int = 1, method: str = "direct") -> Transcription:
     """Build and discretise the Pyomo model of a PyRoboCOP-style problem.
 
     ``roots``: ``"radau"``, ``"legendre"``, ``"implicit_euler"``, ``"explicit_euler"`` (alias ``"explicit"``);
-    ``ncolloc``: collocation points per element (1–5; 1 for the Euler schemes).
-    Returns a :class:`Transcription`; raises :class:`~pyomo_robocop.problem.ProblemError` on a malformed class.
+    ``ncolloc``: collocation points per element (1–5; 1 for the Euler schemes); ``method``: ``"direct"``
+    or ``"pyomo.dae"`` (module docstring).  Returns a :class:`Transcription`; raises
+    :class:`~pyomo_robocop.problem.ProblemError` on a malformed class.
     """
     scheme = canonical_scheme(roots, ncolloc)
+    if method not in METHODS:
+        raise ValueError(f"method={method!r} is not one of {', '.join(METHODS)}")
     start = time.perf_counter()
     data = ProblemData(problem)
-    s = data.sizes
-    if s.n_cc > 0 and ncolloc > 1:
+    if data.sizes.n_cc > 0 and ncolloc > 1:
         raise ProblemError(
-            f"complementarity pairs (n_cc = {s.n_cc}) need ncolloc = 1: the relaxation is defined per element "
-            "with one collocation point (spec §1.9)"
+            f"complementarity pairs (n_cc = {data.sizes.n_cc}) need ncolloc = 1: the relaxation is defined "
+            "per element with one collocation point (spec §1.9)"
         )
     m = pe.ConcreteModel(name=type(problem).__name__)
-    m.ocp = b = pe.Block()
+    m.ocp = pe.Block()
+    weights = quadrature_weights(collocation_roots(scheme, ncolloc))
+    build = _build_direct if method == "direct" else _build_pyomo_dae
+    points, discretise_seconds = build(m, data, scheme, ncolloc)
+    tr = Transcription(m, problem, data, scheme, ncolloc, method, points, weights)
+    if method == "direct":
+        _set_direct_bounds_and_guess(tr)
+    else:
+        _set_dae_bounds_and_guess(tr)
+    _add_residuals(tr)
+    _add_complementarity(tr)
+    _add_objective(tr)
+    total = time.perf_counter() - start
+    tr.timing = {"build": total - discretise_seconds, "discretise": discretise_seconds}
+    return tr
+
+
+# -- direct layout (spec §2) ----------------------------------------------------------------------------
+def _build_direct(m: pe.ConcreteModel, data: ProblemData, scheme: str, K: int) -> tuple[list[Point], float]:
+    b, s, times = m.ocp, data.sizes, data.times
+    T = s.T
+    b.elements = pe.RangeSet(0, T - 1)
+    b.nodes = pe.RangeSet(0, K)
+    b.colloc = pe.RangeSet(1, K)
+    b.x = pe.Var(b.elements, b.nodes, range(s.n_d))
+    b.xf = pe.Var(range(s.n_d))
+    b.dxdt = pe.Var(b.elements, b.colloc, range(s.n_d))
+    b.y = pe.Var(b.elements, b.colloc, range(s.n_a))
+    b.u = pe.Var(b.elements, b.colloc, range(s.n_u))
+    b.p = pe.Var(range(s.n_p))
+    start = time.perf_counter()
+    D, ell1 = lagrange_tables(scheme, K)
+    h = np.diff(times)
+
+    def deriv(blk, e, k, i):
+        return -b.dxdt[e, k, i] + sum(float(D[j, k - 1]) * b.x[e, j, i] for j in range(K + 1)) / float(h[e]) == 0
+
+    def continuity(blk, e, i):
+        nxt = b.xf[i] if e == T - 1 else b.x[e + 1, 0, i]
+        if scheme == "legendre":
+            return -nxt + sum(float(ell1[j]) * b.x[e, j, i] for j in range(K + 1)) == 0
+        return -nxt + b.x[e, K, i] == 0
+
+    b.deriv = pe.Constraint(b.elements, b.colloc, range(s.n_d), rule=deriv)
+    b.continuity = pe.Constraint(b.elements, range(s.n_d), rule=continuity)
+    seconds = time.perf_counter() - start
+
+    roots = collocation_roots(scheme, K)
+    points = []
+    for e in range(T):
+        if scheme == "legendre" or e == 0:
+            points.append(Point(float(times[e]), e, 0, False, (e, 0)))
+        for k in range(1, K + 1):
+            # explicit Euler: residuals at the element start, the state x_{e,1} is reached at its end
+            t_k = times[e + 1] if scheme == "explicit_euler" else times[e] + h[e] * roots[k - 1]
+            points.append(Point(float(t_k), e, k, True, (e, k)))
+    if scheme == "legendre":
+        points.append(Point(float(times[T]), T, 0, False, None))
+    return points, seconds
+
+
+def _set_direct_bounds_and_guess(tr: Transcription) -> None:
+    """Bounds and guess exactly as spec §2.6–§2.7."""
+    b, d, s = tr.block, tr.data, tr.sizes
+    n_d, T, K = s.n_d, s.T, tr.ncolloc
+    blocks = _column_blocks(tr)
+    for e in range(T):
+        state_bounded = tr.scheme == "legendre"  # x_{e,0}: Legendre → bounds(e), Radau/Euler → free copy
+        for i in range(n_d):
+            var = b.x[e, 0, i]
+            if state_bounded:
+                _set_var(var, d.lb[e, i], d.ub[e, i], d.guess[e, i])
+            else:
+                _set_var(var, -np.inf, np.inf, d.guess[e, i])
+            for k in range(1, K + 1):
+                _set_var(b.x[e, k, i], d.lb[e, i], d.ub[e, i], d.guess[e, i])
+        for k in range(1, K + 1):
+            for comp, sl in blocks:
+                for i, col in enumerate(range(sl.start, sl.stop)):
+                    _set_var(comp[e, k, i], d.lb[e, col], d.ub[e, col], d.guess[e, col])
+    for i in range(n_d):
+        _set_var(b.xf[i], d.final_lb[i], d.final_ub[i], d.guess[T, i])
+        b.x[0, 0, i].fix(float(d.x_init[i]))
+    _set_params(tr)
+
+
+# -- pyomo.dae layout -----------------------------------------------------------------------------------
+def _build_pyomo_dae(m: pe.ConcreteModel, data: ProblemData, scheme: str, K: int) -> tuple[list[Point], float]:
+    b, s = m.ocp, data.sizes
     b.t = ContinuousSet(initialize=[float(v) for v in data.times])
     b.x = pe.Var(b.t, range(s.n_d))
     b.dxdt = DerivativeVar(b.x, wrt=b.t)
     b.y = pe.Var(b.t, range(s.n_a))
     b.u = pe.Var(b.t, range(s.n_u))
     b.p = pe.Var(range(s.n_p))
-    built = time.perf_counter()
-
+    start = time.perf_counter()
     transformation, pyomo_scheme = _PYOMO_SCHEME[scheme]
     options = {"nfe": s.T, "wrt": b.t, "scheme": pyomo_scheme}
     if transformation == "dae.collocation":
-        options["ncp"] = ncolloc
+        options["ncp"] = K
     pe.TransformationFactory(transformation).apply_to(m, **options)
-    discretised = time.perf_counter()
-
-    points = _classify_points(sorted(b.t), data.times, scheme, ncolloc)
-    tr = Transcription(
-        m, problem, data, scheme, ncolloc, points, quadrature_weights(collocation_roots(scheme, ncolloc))
-    )
-    _set_bounds_and_guess(tr)
-    _add_residuals(tr)
-    _add_complementarity(tr)
-    _add_objective(tr)
-    done = time.perf_counter()
-    tr.timing = {"build": (built - start) + (done - discretised), "discretise": discretised - built}
-    return tr
+    seconds = time.perf_counter() - start
+    return _classify_points(sorted(b.t), data.times, scheme, K), seconds
 
 
 def _classify_points(pts: list[float], times: np.ndarray, scheme: str, K: int) -> list[Point]:
@@ -137,91 +266,88 @@ def _classify_points(pts: list[float], times: np.ndarray, scheme: str, K: int) -
         )
     out = []
     for j, tj in enumerate(pts):
-        if j == len(pts) - 1:
-            # final point: the end of the last element (a collocation point only for Radau/implicit Euler)
-            out.append(Point(tj, T - 1, per_element, scheme in ("radau", "implicit_euler")))
+        if j == len(pts) - 1 and scheme in ("radau", "implicit_euler"):
+            out.append(Point(tj, T - 1, K, True, tj))  # the end of the last element is its K-th point
+        elif j == len(pts) - 1:
+            out.append(Point(tj, T, 0, False, tj))
         elif scheme == "legendre":
-            out.append(Point(tj, j // per_element, j % per_element, j % per_element != 0))
+            out.append(Point(tj, j // per_element, j % per_element, j % per_element != 0, tj))
         elif scheme == "explicit_euler":
-            out.append(Point(tj, j, 0, True))
+            out.append(Point(tj, j, 0, True, tj))
         elif j == 0:
-            out.append(Point(tj, 0, 0, False))
+            out.append(Point(tj, 0, 0, False, tj))
         else:
-            out.append(Point(tj, (j - 1) // K, (j - 1) % K + 1, True))
+            out.append(Point(tj, (j - 1) // K, (j - 1) % K + 1, True, tj))
     return out
 
 
-def _bound(value: float) -> float | None:
-    return None if np.isinf(value) else float(value)
+def _set_dae_bounds_and_guess(tr: Transcription) -> None:
+    """Spec §2.6–§2.7 mapped onto merged points: x(t_j) is both x_{j-1,K} and the copy x_{j,0}."""
+    d, s = tr.data, tr.sizes
+    n_d, T = s.n_d, s.T
+    blocks = _column_blocks(tr)
+    for j, pt in enumerate(tr.points):
+        if j == 0:
+            lb, ub, row = np.full(n_d, -np.inf), np.full(n_d, np.inf), 0
+        elif tr.scheme == "legendre":
+            # x_{e,k} carries bounds(e); the final state only the final bounds
+            lb, ub, row = (
+                (d.final_lb, d.final_ub, T)
+                if pt.element == T
+                else (d.lb[pt.element, :n_d], d.ub[pt.element, :n_d], pt.element)
+            )
+        else:
+            # x(t_j) ends element j-1 (bounds(j-1)); at j = T it also meets the final bounds
+            e = j - 1 if tr.scheme == "explicit_euler" else pt.element
+            lb, ub, row = d.lb[e, :n_d], d.ub[e, :n_d], e
+            if j == len(tr.points) - 1:
+                lb, ub, row = np.maximum(lb, d.final_lb), np.minimum(ub, d.final_ub), T
+                if (lb > ub).any():
+                    i = int(np.flatnonzero(lb > ub)[0])
+                    raise ProblemError(
+                        f"final state x[{i}]: bounds_finaltime() interval [{d.final_lb[i]}, {d.final_ub[i]}] "
+                        f"does not meet bounds(t={e}) interval [{d.lb[e, i]}, {d.ub[e, i]}]"
+                    )
+        for i, var in enumerate(tr.state_vars(pt)):
+            _set_var(var, lb[i], ub[i], d.guess[row, i])
+        if pt.collocation:
+            e = pt.element
+            for comp, sl in blocks:
+                for i, col in enumerate(range(sl.start, sl.stop)):
+                    _set_var(comp[pt.key, i], d.lb[e, col], d.ub[e, col], d.guess[e, col])
+    for i, var in enumerate(tr.state_vars(tr.points[0])):
+        var.fix(float(d.x_init[i]))
+    _set_params(tr)
 
 
-def _state_bounds_row(tr: Transcription, j: int, pt: Point) -> tuple[np.ndarray, np.ndarray, int]:
-    """Bounds and guess row of x at point j (spec §2.6): returns (lb, ub, element whose guess is used)."""
-    d, n_d, T = tr.data, tr.sizes.n_d, tr.sizes.T
-    last = j == len(tr.points) - 1
-    if tr.scheme == "legendre":
-        # every x_{t,k} carries bounds(t), the final state only the final bounds
-        if last:
-            return d.final_lb, d.final_ub, T
-        return d.lb[pt.element, :n_d], d.ub[pt.element, :n_d], pt.element
-    # Radau/Euler: x(t_j), j >= 1, is the last point of element j-1 (bounds(j-1)); the reference's copy
-    # variable x_{j,0} is unbounded, and at j = T it meets the final bounds
-    e = pt.element if tr.scheme != "explicit_euler" else j - 1
-    if j == 0:
-        return np.full(n_d, -np.inf), np.full(n_d, np.inf), 0
-    lb, ub = d.lb[e, :n_d], d.ub[e, :n_d]
-    if not last:
-        return lb, ub, e
-    lb, ub = np.maximum(lb, d.final_lb), np.minimum(ub, d.final_ub)
-    if (lb > ub).any():
-        i = int(np.flatnonzero(lb > ub)[0])
-        raise ProblemError(
-            f"final state x[{i}]: bounds_finaltime() interval [{d.final_lb[i]}, {d.final_ub[i]}] does not "
-            f"meet bounds(t={e}) interval [{d.lb[e, i]}, {d.ub[e, i]}]"
-        )
-    return lb, ub, T
-
-
-def _set_bounds_and_guess(tr: Transcription) -> None:
-    b, d, s = tr.block, tr.data, tr.sizes
+# -- shared by both layouts -----------------------------------------------------------------------------
+def _column_blocks(tr: Transcription) -> tuple:
+    b, s = tr.block, tr.sizes
     n_d, n_a = s.n_d, s.n_a
-    blocks = (
+    return (
         (b.dxdt, slice(n_d, 2 * n_d)),
         (b.y, slice(2 * n_d, 2 * n_d + n_a)),
         (b.u, slice(2 * n_d + n_a, s.n_var)),
     )
-    for j, pt in enumerate(tr.points):
-        lb, ub, e_guess = _state_bounds_row(tr, j, pt)
-        for i in range(n_d):
-            var = b.x[pt.time, i]
-            var.setlb(_bound(lb[i]))
-            var.setub(_bound(ub[i]))
-            var.set_value(float(d.guess[e_guess, i]), skip_validation=True)
-        if not pt.collocation:
-            continue
-        e = pt.element
-        for var_comp, sl in blocks:
-            lo, hi, g = d.lb[e, sl], d.ub[e, sl], d.guess[e, sl]
-            for i in range(len(g)):
-                var = var_comp[pt.time, i]
-                var.setlb(_bound(lo[i]))
-                var.setub(_bound(hi[i]))
-                var.set_value(float(g[i]), skip_validation=True)
-    for i in range(s.n_d):
-        b.x[tr.points[0].time, i].fix(float(d.x_init[i]))
-    for i in range(s.n_p):
-        b.p[i].setlb(_bound(d.p_lb[i]))
-        b.p[i].setub(_bound(d.p_ub[i]))
-        b.p[i].set_value(float(d.p_guess[i]), skip_validation=True)
 
 
-def _point_arrays(tr: Transcription, t: float) -> tuple[np.ndarray, ...]:
-    b, s = tr.block, tr.sizes
-    x = wrap_array([b.x[t, i] for i in range(s.n_d)])
-    dx = wrap_array([b.dxdt[t, i] for i in range(s.n_d)])
-    y = wrap_array([b.y[t, i] for i in range(s.n_a)])
-    u = wrap_array([b.u[t, i] for i in range(s.n_u)])
-    return x, dx, y, u
+def _set_var(var, lb: float, ub: float, guess: float) -> None:
+    var.setlb(None if np.isinf(lb) else float(lb))
+    var.setub(None if np.isinf(ub) else float(ub))
+    var.set_value(float(guess), skip_validation=True)
+
+
+def _set_params(tr: Transcription) -> None:
+    d = tr.data
+    for i in range(tr.sizes.n_p):
+        _set_var(tr.block.p[i], d.p_lb[i], d.p_ub[i], d.p_guess[i])
+
+
+def final_state_vars(tr: Transcription) -> list:
+    """The final-state variables (the reference's x_{T,0})."""
+    if tr.method == "direct":
+        return [tr.block.xf[i] for i in range(tr.sizes.n_d)]
+    return tr.state_vars(tr.points[-1])
 
 
 def _params(tr: Transcription) -> Any:
@@ -235,37 +361,34 @@ def _params(tr: Transcription) -> Any:
     return params
 
 
-def _user_time(tr: Transcription, pt: Point) -> float:
-    """Time handed to objective/constraint: the collocation time (explicit Euler: the element start)."""
-    return float(pt.time)
+def _user_arrays(tr: Transcription, pt: Point) -> tuple[np.ndarray, ...]:
+    return tuple(wrap_array(v) for v in tr.point_vars(pt))
 
 
 def _add_residuals(tr: Transcription) -> None:
-    b, s = tr.block, tr.sizes
+    s = tr.sizes
     params = _params(tr)
-    residuals: dict[tuple[float, int], Any] = {}
+    residuals = {}
     for pt in tr.collocation_points:
         c = np.zeros((s.n_res, 1), dtype=object)
-        tr.problem.constraint(c, _user_time(tr, pt), *_point_arrays(tr, pt.time), params)
+        t_user = tr.collocation_time(pt)
+        tr.problem.constraint(c, t_user, *_user_arrays(tr, pt), params)
         for r in range(s.n_res):
-            value = unwrap(c[r], f"constraint(t={pt.time:g}) residual {r}")
+            value = unwrap(c[r], f"constraint(t={t_user:g}) residual {r}")
             if isinstance(value, float):
-                if value != 0.0:
-                    raise ProblemError(
-                        f"constraint(t={pt.time:g}) residual {r} is the constant {value}; the residual does "
-                        "not depend on any variable (was it written into c, not assigned to a new name?)"
-                    )
                 raise ProblemError(
-                    f"constraint(t={pt.time:g}) left residual {r} unset (0); write every one of the "
-                    f"{s.n_res} residuals into c[0 … {s.n_res - 1}]"
+                    f"constraint(t={t_user:g}) residual {r} is the constant {value}: write every one of the "
+                    f"{s.n_res} residuals into c[0 … {s.n_res - 1}] (assigning a new array to c writes nothing)"
                 )
-            residuals[pt.time, r] = value
+            residuals[pt.key, r] = value
+    keys = list(residuals)
+    tr.block.dae = pe.Constraint(keys, rule=lambda blk, *index: residuals[_split_key(index)] == 0)
 
-    def rule(blk, t, r):
-        expr = residuals.get((t, r))
-        return pe.Constraint.Skip if expr is None else expr == 0
 
-    b.dae = pe.Constraint(b.t, range(s.n_res), rule=rule)
+def _split_key(index: tuple) -> tuple:
+    """Constraint index (key..., r) → (key, r), with key a time or an (e, k) pair."""
+    *key, r = index
+    return (key[0] if len(key) == 1 else tuple(key)), r
 
 
 def _add_complementarity(tr: Transcription) -> None:
@@ -273,29 +396,29 @@ def _add_complementarity(tr: Transcription) -> None:
     pairs = tr.data.complementarity
     if pairs is None:
         return
-    b, d = tr.block, tr.data
+    d, n_d = tr.data, tr.sizes.n_d
     var1, flag1, var2, flag2 = pairs
-    n_d = tr.sizes.n_d
-
-    def side(t: float, e: int, index: int, flag: int) -> Any:
-        col = 2 * n_d + index
-        bound = d.ub[e, col] if flag else d.lb[e, col]
-        if np.isinf(bound):
-            raise ProblemError(
-                f"complementarity: y[{index}] is measured from its {'upper' if flag else 'lower'} bound, "
-                f"which bounds(t={e}) leaves infinite"
+    sides = []
+    for pt in tr.collocation_points:
+        e = pt.element
+        y = tr.point_vars(pt)[2]
+        for i in range(len(var1)):
+            sides.append(
+                (pt.key, i, [_side(y, d, e, n_d, var1[i], flag1[i]), _side(y, d, e, n_d, var2[i], flag2[i])])
             )
-        return (b.y[t, index] <= bound) if flag else (b.y[t, index] >= bound)
+    table = {(key, i): pair for key, i, pair in sides}
+    tr.block.cc = Complementarity(list(table), rule=lambda blk, *index: complements(*table[_split_key(index)]))
 
-    points = {pt.time: pt for pt in tr.collocation_points}
 
-    def rule(blk, t, i):
-        pt = points.get(t)
-        if pt is None:
-            return Complementarity.Skip
-        return complements(side(t, pt.element, var1[i], flag1[i]), side(t, pt.element, var2[i], flag2[i]))
-
-    b.cc = Complementarity(b.t, range(len(var1)), rule=rule)
+def _side(y: list, d: ProblemData, e: int, n_d: int, index: int, flag: int):
+    col = 2 * n_d + index
+    bound = d.ub[e, col] if flag else d.lb[e, col]
+    if np.isinf(bound):
+        raise ProblemError(
+            f"complementarity: y[{index}] is measured from its {'upper' if flag else 'lower'} bound, which "
+            f"bounds(t={e}) leaves infinite"
+        )
+    return (y[index] <= float(bound)) if flag else (y[index] >= float(bound))
 
 
 def _add_objective(tr: Transcription) -> None:
@@ -304,21 +427,26 @@ def _add_objective(tr: Transcription) -> None:
     times = tr.data.times
     terms = []
     for pt in tr.collocation_points:
-        h = times[pt.element + 1] - times[pt.element]
+        e = pt.element
         k = 0 if tr.scheme.endswith("euler") else pt.k - 1
-        density = unwrap(
-            problem.objective(_user_time(tr, pt), *_point_arrays(tr, pt.time), params),
-            f"objective(t={pt.time:g})",
-        )
-        terms.append(h * tr.weights[k] * density)
+        t_user = tr.collocation_time(pt)
+        density = unwrap(problem.objective(t_user, *_user_arrays(tr, pt), params), f"objective(t={t_user:g})")
+        terms.append(float((times[e + 1] - times[e]) * tr.weights[k]) * density)
     b.running_cost = pe.Expression(expr=sum(terms))
     mayer = 0.0
     if has_hook(problem, "objective_mayer"):
-        first = tr.points[: tr.ncolloc + 1]  # x_{0,0} … x_{0,K}: element 0's state matrix
+        # x0 is element 0's whole (n_d, K+1) state matrix, xf an (n_d, 1) column (spec §1.7)
+        first = _element0_states(tr)
         x0 = np.empty((s.n_d, len(first)), dtype=object)
-        for col, pt in enumerate(first):
-            x0[:, col] = _point_arrays(tr, pt.time)[0]
-        xf = _point_arrays(tr, tr.points[-1].time)[0].reshape(s.n_d, 1)
+        for col, states in enumerate(first):
+            x0[:, col] = wrap_array(states)
+        xf = wrap_array(final_state_vars(tr)).reshape(s.n_d, 1)
         mayer = unwrap(problem.objective_mayer(x0, xf, params), "objective_mayer()")
     b.mayer_cost = pe.Expression(expr=mayer)
     b.objective = pe.Objective(expr=b.running_cost + b.mayer_cost, sense=pe.minimize)
+
+
+def _element0_states(tr: Transcription) -> list[list]:
+    if tr.method == "direct":
+        return [[tr.block.x[0, k, i] for i in range(tr.sizes.n_d)] for k in range(tr.ncolloc + 1)]
+    return [tr.state_vars(pt) for pt in tr.points[: tr.ncolloc + 1]]

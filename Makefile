@@ -1,0 +1,35 @@
+# The two commands of the README: `make demo` and `make test`. Both set everything up first:
+# a virtualenv in .venv with the package and its test extras, and an ipopt executable (scripts/).
+# Finished steps are not redone: the venv and the install are stamp targets, the ipopt script
+# returns at once when .venv/bin/ipopt (or the user's own ipopt) already works.
+
+VENV    ?= .venv
+PY      := $(VENV)/bin/python
+STAMP   := $(VENV)/.robocop-installed
+export MPLBACKEND ?= Agg
+
+.PHONY: setup ipopt demo test compare lint clean
+
+setup: $(STAMP) ipopt
+
+$(PY):
+	bash scripts/bootstrap_python.sh $(VENV)
+
+$(STAMP): setup.cfg pyproject.toml | $(PY)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	touch $@
+
+ipopt: | $(PY)
+	bash scripts/provision_ipopt.sh $(VENV)
+
+demo: setup
+	$(PY) examples/pendulum.py
+
+test: setup
+	$(PY) -m pytest -q tests
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
+
+clean:
+	rm -rf $(VENV) .local build *.egg-info examples/output
