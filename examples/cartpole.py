@@ -72,13 +72,7 @@ class CartPole:
 
     def objective(self, t, x, xdot, y, u, params):
         """Running cost density L at one collocation point (time t in s)."""
-        return (
-            (x[1] - np.pi) ** 2
-            + 0.1 * x[2] ** 2
-            + 0.1 * x[3] ** 2
-            + 0.1 * (x[0] - 0.5) ** 2
-            + 0.01 * u[0] ** 2
-        )
+        return (x[1] - np.pi) ** 2 + 0.1 * x[2] ** 2 + 0.1 * x[3] ** 2 + 0.1 * (x[0] - 0.5) ** 2 + 0.01 * u[0] ** 2
 
     def constraint(self, c, t, x, xdot, y, u, params):
         """Write the 4 implicit ODE residuals into c (shape (4, 1))."""

@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 import pyomo.environ as pe
 
+from pyomo_robocop.problem import ProblemError
+
 
 def _raw(value: Any) -> Any:
     """Pyomo expression or number behind ``value`` (a Sym, a 1-element array, a number or an expression)."""
@@ -27,6 +29,12 @@ def _raw(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     return value
+
+
+_CONDITION_MESSAGE = (
+    "a decision variable was used in a Python condition or comparison (if/while/and/or/min/max/<); the model "
+    "is built symbolically once, so branch on constants only or write the branch as a smooth expression"
+)
 
 
 class Sym:
@@ -81,10 +89,12 @@ class Sym:
         return Sym(abs(self.expr))
 
     def __bool__(self):
-        raise TypeError(
-            "a decision variable was used in a Python condition (if/while/and/or/min/max); the model is built "
-            "symbolically once, so branch on constants only or write the branch as a smooth expression"
-        )
+        raise TypeError(_CONDITION_MESSAGE)
+
+    def _compare(self, other):
+        raise TypeError(_CONDITION_MESSAGE)
+
+    __lt__ = __le__ = __gt__ = __ge__ = _compare
 
     # numpy elementwise functions on object arrays call these ----------------------------------------------
     def sin(self):
@@ -164,13 +174,13 @@ def wrap_array(components: list) -> np.ndarray:
 def unwrap(value: Any, what: str) -> Any:
     """Pyomo expression (or float) from a user return value; ``what`` names the method for error messages."""
     if value is None:
-        raise ValueError(f"{what} returned None; it must return a scalar expression")
+        raise ProblemError(f"{what} returned None; it must return a scalar expression")
     try:
         raw = _raw(value)
     except ValueError as err:
-        raise ValueError(f"{what}: {err}") from None
+        raise ProblemError(f"{what}: {err}") from None
     if isinstance(raw, Number):
         return float(raw)
     if not hasattr(raw, "is_expression_type"):
-        raise TypeError(f"{what} returned {type(raw).__name__}; expected a number or an expression")
+        raise ProblemError(f"{what} returned {type(raw).__name__}; expected a number or an expression")
     return raw

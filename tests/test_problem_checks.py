@@ -1,0 +1,106 @@
+"""Malformed user classes get a ProblemError that names the method, the time index and the entry."""
+
+import numpy as np
+import pytest
+
+import pyomo_robocop as prc
+from pendulum import InvertedPendulum
+
+
+def _variant(**methods):
+    """A pendulum class with some methods replaced (a value of None deletes the method)."""
+    cls = type("Variant", (InvertedPendulum,), {k: v for k, v in methods.items() if v is not None})
+    for name, value in methods.items():
+        if value is None:
+            setattr(cls, name, property(lambda self: None))
+    return cls()
+
+
+def _bounds_with(t_bad, index, lb=None, ub=None):
+    def bounds(self, t):
+        lo, hi = InvertedPendulum.bounds(self, t)
+        lo, hi = lo.copy(), hi.copy()
+        if t == t_bad:
+            if lb is not None:
+                lo[index] = lb
+            if ub is not None:
+                hi[index] = ub
+        return lo, hi
+
+    return bounds
+
+
+CASES = [
+    (dict(objective=None), r"lacks the required method\(s\) objective"),
+    (dict(get_info=lambda self: (2, 0, 1, 0, 0, 150, self.times, 0)), r"get_info\(\) must return"),
+    (
+        dict(get_info=lambda self: (2, 0, 1, 0, 0, 150, self.times[:-1], 0, 0)),
+        r"times has 150 entries, expected 151",
+    ),
+    (
+        dict(get_info=lambda self: (2, 0, 1, 0, 0, 3, np.array([0.0, 0.1, 0.1, 0.2]), 0, 0)),
+        r"element 1 has non-positive width",
+    ),
+    (dict(get_info=lambda self: (0, 0, 1, 0, 0, 150, self.times, 0, 0)), r"n_d = 0 must be > 0"),
+    (
+        dict(bounds=_bounds_with(3, 1, lb=2.0, ub=1.0)),
+        r"bounds\(t=3\): lower bound of x\[1\] is 2.0 > upper bound 1.0",
+    ),
+    (dict(bounds=_bounds_with(7, 4, lb=np.nan)), r"bounds\(t=7\) lb: entry 4 is nan"),
+    (dict(bounds=lambda self, t: (np.zeros(4), np.ones(4))), r"bounds\(t=0\) lb has 4 entries, expected 5"),
+    (dict(bounds=lambda self, t: None), r"bounds\(t=0\) must return \(lb, ub\)"),
+    (
+        dict(initialpoint=lambda self, t: (np.zeros(2), np.zeros(2), [], [np.inf])),
+        r"initialpoint\(t=0\) u0: entry 0 is inf",
+    ),
+    (dict(initialpoint=lambda self, t: None), r"initialpoint\(t=0\) must return"),
+    (dict(initialcondition=lambda self: [0.0, np.nan]), r"initialcondition\(\): entry 1 is nan"),
+    (dict(initialcondition=lambda self: [0.0]), r"initialcondition\(\) has 1 entries, expected 2"),
+    (
+        dict(bounds_finaltime=lambda self: ([1.0, 0.0], [0.0, 0.0])),
+        r"bounds_finaltime\(\): lower bound of x\[0\] is 1.0 > upper bound 0.0",
+    ),
+    (
+        dict(get_info=lambda self: (2, 0, 1, 1, 0, 150, self.times, 0, 0)),
+        r"n_p = 1 > 0 requires the method bounds_params",
+    ),
+    (dict(objective=lambda self, t, x, xdot, y, u, p: None), r"objective\(t=0.05\) returned None"),
+    (dict(constraint=lambda self, c, t, x, xdot, y, u, p: None), r"residual 0 is the constant 0.0"),
+    (
+        dict(objective=lambda self, t, x, xdot, y, u, p: x[0] ** 2 if x[0] > 0 else x[1] ** 2),
+        r"decision variable was used in a Python condition",
+    ),
+]
+
+
+@pytest.mark.parametrize("methods,message", CASES, ids=[f"case{i}" for i in range(len(CASES))])
+def test_bad_problem_gets_clear_error(methods, message):
+    with pytest.raises((prc.ProblemError, TypeError), match=message):
+        prc.transcribe(_variant(**methods))
+
+
+def test_rebinding_the_output_array_is_reported():
+    def constraint(self, c, t, x, xdot, y, u, params):
+        c = np.array([xdot[0] - x[1], xdot[1]])  # noqa: F841 - the classic mistake: rebinding, not filling
+
+    with pytest.raises(prc.ProblemError, match="assigning a new array to c writes nothing"):
+        prc.transcribe(_variant(constraint=constraint))
+
+
+def test_bad_scheme_arguments():
+    with pytest.raises(ValueError, match="roots='chebyshev' is not one of"):
+        prc.transcribe(InvertedPendulum(), roots="chebyshev")
+    with pytest.raises(ValueError, match="between 1 and 5"):
+        prc.transcribe(InvertedPendulum(), ncolloc=0)
+    with pytest.raises(ValueError, match="exactly one point per element"):
+        prc.transcribe(InvertedPendulum(), roots="explicit", ncolloc=2)
+    with pytest.raises(ValueError, match="method='casadi' is not one of"):
+        prc.transcribe(InvertedPendulum(), method="casadi")
+
+
+def test_reference_infinity_and_numpy_inf_both_mean_unbounded():
+    tr = prc.transcribe(InvertedPendulum())
+    # dxdt bounds are ±1e30 in the class: no bound on the variable
+    var = tr.block.dxdt[0, 1, 0]
+    assert var.lb is None and var.ub is None
+    assert tr.block.x[0, 1, 0].bounds == (-2 * np.pi, 2 * np.pi)
