@@ -9,8 +9,6 @@ the reference's own tests assert, at rel 1e-6 plus abs 1e-9 (the size of the ref
 
 import numpy as np
 import pytest
-
-import pyomo_robocop as prc
 from acrobot import REFERENCE as ACROBOT_REF
 from acrobot import Acrobot
 from cartpole import REFERENCE as CARTPOLE_REF
@@ -19,6 +17,8 @@ from pendulum import REFERENCE as PENDULUM_REF
 from pendulum import InvertedPendulum
 from quadrotor import REFERENCE as QUADROTOR_REF
 from quadrotor import Quadrotor
+
+import pyomo_robocop as prc
 
 
 @pytest.mark.parametrize("roots,ncolloc", [("radau", 1), ("legendre", 1), ("radau", 2), ("explicit", 1)])

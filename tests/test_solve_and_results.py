@@ -5,11 +5,11 @@ import sys
 import numpy as np
 import pyomo.environ as pe
 import pytest
+from pendulum import InvertedPendulum
 from pyomo.mpec import Complementarity, complements
 
 import pyomo_robocop as prc
 from pyomo_robocop.solve import executable
-from pendulum import InvertedPendulum
 
 
 def test_iteration_limit_is_not_optimal(ipopt):

@@ -1,0 +1,298 @@
+#!/usr/bin/env bash
+# Provision an Ipopt AMPL executable for pyomo_robocop and install it as
+# VENV/bin/ipopt (Pyomo's SolverFactory('ipopt') runs it on .nl files).
+#
+# Usage: scripts/provision_ipopt.sh VENV_DIR
+#
+# Policy, in order:
+#   1. $ROBOCOP_IPOPT, a working VENV/bin/ipopt, or an ipopt on PATH (outside
+#      VENV/bin) is used as it is: report it and stop.
+#   2. Debian 12 (bookworm): compile only Ipopt's AMPL driver from Debian's
+#      coinor-ipopt 3.11.9 source against the system's coinor-libipopt-dev.
+#      Debian 12's libipopt uses sequential MUMPS, so a solver process starts
+#      in a few ms (a trajectory optimisation may start it many times).
+#   3. Debian 13 (trixie): its coinor-ipopt 3.14 uses parallel MUMPS, whose
+#      OpenMPI initialisation costs ~180 ms per process.  So build the same
+#      fast 3.11.9 driver against Debian 12's libipopt, fetched as .debs with a
+#      private apt configuration and unpacked into a private prefix; only the
+#      libraries trixie lacks are taken from bookworm.  If that fails, install
+#      trixie's coinor-ipopt and link /usr/bin/ipopt.
+#   4. Elsewhere: apt-get install coinor-ipopt where apt exists, else fail
+#      with instructions.
+#
+# Downloads and build artefacts live in REPO/.local/ipopt/ (git-ignored).
+set -euo pipefail
+
+log() { printf '[ipopt] %s\n' "$*"; }
+die() {
+    printf '[ipopt] ERROR: %s\n' "$*" >&2
+    printf '[ipopt] Install an Ipopt AMPL executable yourself (e.g. apt-get install coinor-ipopt,\n' >&2
+    printf '[ipopt] conda install -c conda-forge ipopt, or a build from source) and point\n' >&2
+    printf '[ipopt] ROBOCOP_IPOPT at it (or put it on PATH).\n' >&2
+    exit 1
+}
+
+[[ $# -eq 1 ]] || { echo "usage: $0 VENV_DIR" >&2; exit 2; }
+mkdir -p "$1/bin"
+VENV_BIN=$(cd "$1/bin" && pwd -P)
+TARGET=$VENV_BIN/ipopt
+REPO_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd -P)
+WORK=$REPO_ROOT/.local/ipopt
+SRC=$WORK/src/coinor-ipopt   # unpacked Debian source of coinor-ipopt 3.11.9
+AMPL_DRIVER_SRC=$SRC/Ipopt/src/Apps/AmplSolver
+BUILD=$WORK/build
+APTDIR=$WORK/apt             # private apt config/state for bookworm
+PREFIX=$WORK/bookworm-root   # bookworm .debs unpacked here (trixie only)
+
+# Print the "Ipopt X.Y.Z ..." line of executable $1, or fail.  3.11 knows
+# only -v; 3.14 knows -v and --version.
+ipopt_version() {
+    local flag out
+    for flag in -v --version; do
+        out=$(timeout 30 "$1" "$flag" </dev/null 2>&1 || true)
+        if grep -m1 -E '^Ipopt [0-9]' <<<"$out"; then return 0; fi
+    done
+    return 1
+}
+
+# Run "$@" in a subshell that stops at its first failing command, and set
+# rc to its exit status.  (set -e is ignored in anything run as an `if` or
+# `||` operand, so `build || fallback` would not stop a failing build.)
+try() { set +e; (set -e; "$@"); rc=$?; set -e; }
+
+as_root() {
+    if [[ $EUID -eq 0 ]]; then "$@"
+    elif command -v sudo >/dev/null; then sudo "$@"
+    else echo "[ipopt] need root for: $*" >&2; return 1
+    fi
+}
+
+# Update the system's package lists, once per run (a fresh machine may have
+# none, and stale ones may name versions the mirror no longer has).
+APT_UPDATED=
+apt_update_once() {
+    [[ -z $APT_UPDATED ]] || return 0
+    log "apt-get update"
+    as_root apt-get update -qq
+    APT_UPDATED=1
+}
+
+# Install the Debian packages among "$@" that are not installed yet.
+apt_install() {
+    local p missing=()
+    for p in "$@"; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'ok installed' || missing+=("$p")
+    done
+    [[ ${#missing[@]} -gt 0 ]] || return 0
+    apt_update_once
+    log "apt-get install ${missing[*]}"
+    as_root env DEBIAN_FRONTEND=noninteractive \
+        apt-get install -y -qq --no-install-recommends "${missing[@]}" >"$WORK/apt-install.log"
+}
+
+# apt-get with private sources, package lists and cache under $APTDIR, so
+# the system's apt configuration is only read, never changed.  The system's
+# dpkg status is kept: what is installed satisfies dependencies.
+# APT::Sandbox::User=root: the private dirs are root-owned, and apt would
+# otherwise warn and fall back to root anyway.  No translations: smaller lists.
+private_apt() {
+    apt-get -o Dir::Etc::SourceList=/dev/null \
+        -o Acquire::Languages=none \
+        -o Dir::Etc::SourceParts="$APTDIR/sources.list.d" \
+        -o Dir::State::Lists="$APTDIR/lists" \
+        -o Dir::Cache="$APTDIR/cache" \
+        -o APT::Sandbox::User=root "$@"
+}
+
+# Set up the private sources: bookworm main with the line types "$@" (deb,
+# deb-src), checked against Debian's archive keyring (which holds bookworm's
+# keys on trixie too); with --with-system, also copies of the system's own
+# sources, so that apt can prefer the system's packages.  Then fetch the lists.
+setup_private_apt() {
+    local kind parts=$APTDIR/sources.list.d with_system=
+    rm -rf "$parts"
+    mkdir -p "$parts" "$APTDIR/lists/partial" "$APTDIR/cache/archives/partial"
+    if [[ $1 == --with-system ]]; then
+        shift
+        with_system=" + the system's sources"
+        [[ ! -f /etc/apt/sources.list ]] || cp /etc/apt/sources.list "$parts/system.list"
+        find /etc/apt/sources.list.d -maxdepth 1 \( -name '*.list' -o -name '*.sources' \) \
+            -exec cp -t "$parts" {} +
+    fi
+    for kind in "$@"; do
+        echo "$kind [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://deb.debian.org/debian bookworm main"
+    done >"$parts/robocop-bookworm.list"
+    log "fetching private package lists (bookworm $*$with_system)"
+    private_apt -qq update
+}
+
+# Download and unpack bookworm's coinor-ipopt source into $SRC; it provides
+# the AMPL driver and a few headers libipopt-dev does not ship.  Needs the
+# private deb-src list.
+fetch_source() {
+    log "downloading coinor-ipopt source from bookworm"
+    rm -rf "$WORK/src"
+    mkdir -p "$WORK/src"
+    (cd "$WORK/src" && private_apt -qq source --download-only coinor-ipopt/bookworm >/dev/null)
+    # --no-check: apt already verified the files against the signed Sources
+    # index; the uploader's key (debian-keyring) is not needed for that.
+    dpkg-source -q --no-check -x "$WORK"/src/coinor-ipopt_*.dsc "$SRC" >/dev/null
+}
+
+# Compile the AMPL driver (ampl_ipopt.cpp + AmplTNLP.cpp) into $BUILD/ipopt.
+# $1: directory with the installed Ipopt 3.11 headers; the rest: extra linker
+# flags.  The source-tree headers come after $1, so the installed headers,
+# which match the library, win wherever both exist.
+compile_driver() {
+    local coin_inc=$1 ipopt_src=$SRC/Ipopt/src
+    shift
+    mkdir -p "$BUILD"
+    # What Ipopt's configure would define (config.h is not installed), with
+    # check and debug levels 0 as in Debian's libipopt build.
+    cat >"$BUILD/robocop_ipopt_config.h" <<'EOF'
+#define HAVE_CSTDDEF 1
+#define HAVE_CSTRING 1
+#define HAVE_CSTDIO 1
+#define HAVE_CSTDARG 1
+#define HAVE_CASSERT 1
+#define COIN_IPOPT_CHECKLEVEL 0
+#define COIN_IPOPT_VERBOSITY 0
+EOF
+    log "compiling the AMPL driver"
+    g++ -O2 -include "$BUILD/robocop_ipopt_config.h" \
+        -I"$coin_inc" -I"$ipopt_src/Common" -I"$ipopt_src/LinAlg" \
+        -I"$ipopt_src/LinAlg/TMatrices" -I/usr/include/ampl-netlib-solvers \
+        "$AMPL_DRIVER_SRC/ampl_ipopt.cpp" "$AMPL_DRIVER_SRC/AmplTNLP.cpp" \
+        -o "$BUILD/ipopt.new" "$@" -lipopt -lamplsolver -ldl
+    if ldd "$BUILD/ipopt.new" | grep 'not found'; then
+        echo "[ipopt] the driver has unresolved libraries" >&2
+        return 1
+    fi
+    ipopt_version "$BUILD/ipopt.new" >/dev/null
+    mv "$BUILD/ipopt.new" "$BUILD/ipopt"
+}
+
+# Copy the built driver to $TARGET.  rm first: $TARGET may be a symlink to a
+# system ipopt, which must not be overwritten.
+install_driver() {
+    rm -f "$TARGET"
+    install -m 755 "$BUILD/ipopt" "$TARGET"
+}
+
+build_bookworm() {
+    apt_install g++ dpkg-dev coinor-libipopt-dev libamplsolver-dev
+    # The source is kept in .local/ipopt: a new venv needs only a compile.
+    if [[ ! -f $AMPL_DRIVER_SRC/ampl_ipopt.cpp ]]; then
+        setup_private_apt deb-src
+        fetch_source
+    fi
+    compile_driver /usr/include/coin
+    install_driver
+}
+
+# The system's candidate version of package $1 (empty or "(none)" if none).
+system_candidate() {
+    apt-cache policy "$1" 2>/dev/null | awk '/Candidate:/ {print $2}'
+}
+
+build_trixie_with_bookworm_libs() {
+    local p version pkg from_system=() from_bookworm=() libdirs rpath
+    # Fresh system lists, to compare with the private ones below.
+    apt_update_once
+    # trixie's libamplsolver0 is the same ASL snapshot (same soname) as bookworm's.
+    apt_install g++ dpkg-dev libamplsolver-dev
+    setup_private_apt --with-system deb deb-src
+    if [[ ! -f $AMPL_DRIVER_SRC/ampl_ipopt.cpp ]]; then fetch_source; fi
+
+    # What running bookworm's libipopt.so.1 needs beyond what is installed.
+    # The private sources hold trixie and bookworm, and apt prefers the higher
+    # (trixie's) version, so it picks bookworm's packages only where trixie
+    # lacks them (libipopt itself, MUMPS 5.5) or has no version that fits.
+    # Install the trixie ones on the system; unpack the bookworm ones.
+    while read -r p version; do
+        if [[ $version == "$(system_candidate "$p")" ]]; then
+            from_system+=("$p")
+        else
+            from_bookworm+=("$p")
+        fi
+    done < <(private_apt -s install coinor-libipopt1v5/bookworm | awk '/^Inst / {sub(/^\(/, "", $3); print $2, $3}')
+    [[ ${#from_system[@]} -eq 0 ]] || apt_install "${from_system[@]}"
+    log "taking from bookworm: ${from_bookworm[*]} (+ coinor-libipopt-dev headers)"
+
+    rm -rf "$PREFIX" "$WORK/debs"
+    mkdir -p "$PREFIX" "$WORK/debs"
+    # /bookworm pins the release: a newer trixie -dev package may be installed.
+    (cd "$WORK/debs" && private_apt -qq download \
+        "${from_bookworm[@]/%//bookworm}" coinor-libipopt-dev/bookworm)
+    for pkg in "$WORK"/debs/*.deb; do dpkg -x "$pkg" "$PREFIX"; done
+
+    # DT_RPATH (not RUNPATH) so that libipopt's own dependencies (MUMPS 5.5)
+    # are also found in the prefix; the prefix holds nothing trixie has, so
+    # glibc, libstdc++, BLAS/LAPACK etc. still come from the system.
+    libdirs=("$PREFIX/usr/lib" "$PREFIX/usr/lib/$(g++ -print-multiarch)")
+    rpath=$(IFS=:; echo "${libdirs[*]}")
+    compile_driver "$PREFIX/usr/include/coin" "${libdirs[@]/#/-L}" \
+        -Wl,--disable-new-dtags -Wl,-rpath,"$rpath"
+    install_driver
+}
+
+install_system_coinor_ipopt() {
+    apt_install coinor-ipopt
+    rm -f "$TARGET"
+    ln -s /usr/bin/ipopt "$TARGET"
+}
+
+# --- 1. an ipopt that is already there wins ----------------------------------
+if [[ -n ${ROBOCOP_IPOPT:-} ]]; then
+    if exe=$(command -v "$ROBOCOP_IPOPT"); then
+        log "using ROBOCOP_IPOPT=$exe ($(ipopt_version "$exe" || echo 'version unknown')); nothing to do"
+        exit 0
+    fi
+    log "ROBOCOP_IPOPT=$ROBOCOP_IPOPT is not an executable; ignoring it"
+fi
+if [[ -x $TARGET ]] && version=$(ipopt_version "$TARGET"); then
+    log "$TARGET already works: $version"
+    exit 0
+fi
+while read -r exe; do
+    [[ $(cd "$(dirname "$exe")" && pwd -P) == "$VENV_BIN" ]] && continue
+    log "using the ipopt on PATH: $exe ($(ipopt_version "$exe" || echo 'version unknown')); nothing to do"
+    exit 0
+done < <(type -aP ipopt || true)
+
+# --- 2.-4. provision one ------------------------------------------------------
+mkdir -p "$WORK"
+# shellcheck source=/dev/null
+codename=$(. /etc/os-release 2>/dev/null && echo "${ID:-}:${VERSION_CODENAME:-}")
+log "provisioning ipopt for $codename into $TARGET"
+if [[ -x $BUILD/ipopt ]] && ipopt_version "$BUILD/ipopt" >/dev/null; then
+    # Built earlier (for another venv) and still runs on this system.
+    log "reusing the driver built earlier in $BUILD"
+    install_driver
+else
+    case $codename in
+        debian:bookworm)
+            try build_bookworm
+            [[ $rc -eq 0 ]] || die "building the Ipopt 3.11 AMPL driver failed"
+            ;;
+        debian:trixie)
+            try build_trixie_with_bookworm_libs
+            if [[ $rc -ne 0 ]]; then
+                log "fast build failed; falling back to trixie's coinor-ipopt (slower process start)"
+                try install_system_coinor_ipopt
+                [[ $rc -eq 0 ]] || die "apt-get install coinor-ipopt failed"
+            fi
+            ;;
+        *)
+            command -v apt-get >/dev/null || die "no recipe for $codename and no apt-get"
+            try install_system_coinor_ipopt
+            [[ $rc -eq 0 ]] || die "apt-get install coinor-ipopt failed"
+            ;;
+    esac
+    # The private package lists and caches (100-300 MB) are needed only while building.
+    rm -rf "$APTDIR"
+fi
+
+# --- smoke check -----------------------------------------------------------------
+version=$(ipopt_version "$TARGET") || die "$TARGET does not run"
+log "installed $TARGET: $version"
