@@ -1,0 +1,152 @@
+"""Solution of an optimal-control problem: trajectories as pandas DataFrames, status, timing, plot, disk IO."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyomo.environ as pe
+
+
+@dataclass
+class Result:
+    """What a solve produced.
+
+    ``status``   ``"optimal"`` only when Ipopt converged (and, for MPCCs, the complementarity residual is
+                 within tolerance); otherwise the failing reason (``max_iterations``, ``acceptable``,
+                 ``infeasible``, ``failed``, ``error``, ``time_limit``); ``message`` says more.
+    ``objective`` final objective value; ``iterations`` Ipopt iterations (summed over solves).
+    ``states``   DataFrame indexed by time, columns ``x0 … x{n_d-1}`` at every discretisation point, plus the
+                 columns ``element`` and ``point`` (index inside the element, 0 = its left boundary).
+    ``derivatives``, ``algebraic``, ``controls``  DataFrames (``dx…``, ``y…``, ``u…``) at the collocation
+                 points, with the same ``element``/``point`` columns.
+    ``parameters`` Series ``p0 …``; ``timing`` seconds by phase (build, discretise, solve_total, …).
+    """
+
+    status: str
+    message: str
+    objective: float | None
+    iterations: int | None
+    states: pd.DataFrame
+    derivatives: pd.DataFrame
+    algebraic: pd.DataFrame
+    controls: pd.DataFrame
+    parameters: pd.Series
+    timing: dict[str, float] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "optimal"
+
+    @property
+    def final_state(self) -> np.ndarray:
+        """State at the final time, shape (n_d,)."""
+        return self.states.filter(regex=r"^x\d+$").iloc[-1].to_numpy(dtype=float)
+
+    def summary(self) -> str:
+        """A few lines: status, objective, iterations, final state, time split."""
+        times = ", ".join(f"{k} {v:.3f} s" for k, v in self.timing.items())
+        obj = "n/a" if self.objective is None else f"{self.objective:.10g}"
+        return (
+            f"status: {self.status} ({self.message})\nobjective: {obj}   iterations: {self.iterations}\n"
+            f"final state: {np.array2string(self.final_state, precision=8)}\ntime: {times}"
+        )
+
+    # construction ---------------------------------------------------------------------------------------
+    @classmethod
+    def from_transcription(cls, tr: Any, status: str, message: str, objective: float | None,
+                           iterations: int | None, timing: dict[str, float],
+                           info: dict[str, Any] | None = None) -> Result:
+        """Read the trajectories out of a solved :class:`~pyomo_robocop.model.transcription.Transcription`."""
+        b, s = tr.block, tr.sizes
+
+        def frame(points, times, columns, prefix):
+            values = np.array([[pe.value(v, exception=False) for v in cols] for cols in columns], dtype=float)
+            n = values.shape[1] if values.size else 0
+            df = pd.DataFrame(values.reshape(len(points), n), index=pd.Index(times, name="time"),
+                              columns=[f"{prefix}{i}" for i in range(n)])
+            df["element"] = [pt.element for pt in points]
+            df["point"] = [pt.k for pt in points]
+            return df
+
+        colloc = tr.collocation_points
+        ctimes = [tr.collocation_time(pt) for pt in colloc]
+        parts = [tr.point_vars(pt) for pt in colloc]
+        params = pd.Series([pe.value(b.p[i]) for i in range(s.n_p)], index=[f"p{i}" for i in range(s.n_p)],
+                           dtype=float)
+        return cls(
+            status, message, objective, iterations,
+            frame(tr.points, [pt.time for pt in tr.points], [tr.state_vars(pt) for pt in tr.points], "x"),
+            frame(colloc, ctimes, [p[1] for p in parts], "dx"),
+            frame(colloc, ctimes, [p[2] for p in parts], "y"),
+            frame(colloc, ctimes, [p[3] for p in parts], "u"),
+            params, dict(timing), dict(info or {}),
+        )
+
+    # plotting -------------------------------------------------------------------------------------------
+    def plot(self, path: str | Path | None = None, title: str | None = None):
+        """Draw states and controls against time; save to ``path`` (PNG) when given. Returns the figure."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        xs = self.states.filter(regex=r"^x\d+$")
+        us = self.controls.filter(regex=r"^u\d+$")
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+        for col in xs:
+            axes[0].plot(xs.index, xs[col], label=col)
+        for col in us:
+            axes[1].step(us.index, us[col], where="pre", label=col)
+        axes[0].set_ylabel("states")
+        axes[1].set_ylabel("controls")
+        axes[1].set_xlabel("time")
+        for ax in axes:
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="best", fontsize="small", ncol=max(1, (len(xs.columns) + 5) // 6))
+        obj = "" if self.objective is None else f"J = {self.objective:.8g}"
+        fig.suptitle(f"{title + ': ' if title else ''}{self.status}  {obj}")
+        fig.tight_layout()
+        if path is not None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+        return fig
+
+    # disk -----------------------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the result as one JSON file (floats round-trip exactly). Returns the path."""
+        path = Path(path)
+        payload = {
+            "status": self.status, "message": self.message, "objective": self.objective,
+            "iterations": self.iterations, "timing": self.timing, "info": self.info,
+            "parameters": self.parameters.to_dict(),
+        }
+        for name in ("states", "derivatives", "algebraic", "controls"):
+            df = getattr(self, name)
+            payload[name] = {"index": df.index.tolist(), "columns": list(df.columns), "data": df.to_numpy().tolist()}
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(payload))
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Result:
+        """Read a result written by :meth:`save`."""
+        payload = json.loads(Path(path).read_text())
+        frames = {}
+        for name in ("states", "derivatives", "algebraic", "controls"):
+            part = payload[name]
+            df = pd.DataFrame(part["data"], index=pd.Index(part["index"], name="time", dtype=float),
+                              columns=part["columns"])
+            for col in df.columns:
+                df[col] = df[col].astype(int if col in ("element", "point") else float)
+            frames[name] = df
+        return cls(payload["status"], payload["message"], payload["objective"], payload["iterations"],
+                   parameters=pd.Series(payload["parameters"], dtype=float), timing=payload["timing"],
+                   info=payload["info"], **frames)
