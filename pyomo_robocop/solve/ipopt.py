@@ -8,6 +8,7 @@ reported as optimal.
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import tempfile
@@ -16,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import pyomo.environ as pe
+from pyomo.common.log import LoggingIntercept
 from pyomo.mpec import Complementarity
 
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
@@ -144,7 +146,9 @@ def run_ipopt(
     status, message, iterations, timing = _parse_log(log)
     objective = None
     if len(results.solution) > 0:
-        model.solutions.load_from(results)
+        # Pyomo warns when loading a non-optimal point; our status already says what happened
+        with LoggingIntercept(io.StringIO(), "pyomo.core"):
+            model.solutions.load_from(results)
         active = list(model.component_data_objects(pe.Objective, active=True))
         objective = float(pe.value(active[0])) if active else None
     timing["solve_total"] = time.perf_counter() - start
