@@ -28,9 +28,10 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "examples"))
 
-import pyomo_robocop as prc  # noqa: E402
 from pendulum import InvertedPendulum  # noqa: E402
 from quadrotor import Quadrotor  # noqa: E402
+
+import pyomo_robocop as prc  # noqa: E402
 
 
 def _time_build(problem_factory, method: str, repeats: int) -> tuple[float, float]:
@@ -69,7 +70,8 @@ def main(argv=None) -> pd.DataFrame:
             }
         )
         print(
-            f"{name:18s} build direct {direct[0]:.3f} s, pyomo.dae {dae[0]:.3f} s (ratio {dae[0] / direct[0]:.2f}); "
+            f"{name:18s} build direct {direct[0]:.3f} s, pyomo.dae {dae[0]:.3f} s "
+            f"(ratio {dae[0] / direct[0]:.2f}); "
             f".nl write {direct[1]:.3f} s vs {dae[1]:.3f} s (ratio {dae[1] / direct[1]:.2f})"
         )
     for name, factory, options in (

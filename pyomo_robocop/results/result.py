@@ -59,17 +59,27 @@ class Result:
 
     # construction ---------------------------------------------------------------------------------------
     @classmethod
-    def from_transcription(cls, tr: Any, status: str, message: str, objective: float | None,
-                           iterations: int | None, timing: dict[str, float],
-                           info: dict[str, Any] | None = None) -> Result:
+    def from_transcription(
+        cls,
+        tr: Any,
+        status: str,
+        message: str,
+        objective: float | None,
+        iterations: int | None,
+        timing: dict[str, float],
+        info: dict[str, Any] | None = None,
+    ) -> Result:
         """Read the trajectories out of a solved :class:`~pyomo_robocop.model.transcription.Transcription`."""
         b, s = tr.block, tr.sizes
 
         def frame(points, times, columns, prefix):
             values = np.array([[pe.value(v, exception=False) for v in cols] for cols in columns], dtype=float)
             n = values.shape[1] if values.size else 0
-            df = pd.DataFrame(values.reshape(len(points), n), index=pd.Index(times, name="time"),
-                              columns=[f"{prefix}{i}" for i in range(n)])
+            df = pd.DataFrame(
+                values.reshape(len(points), n),
+                index=pd.Index(times, name="time"),
+                columns=[f"{prefix}{i}" for i in range(n)],
+            )
             df["element"] = [pt.element for pt in points]
             df["point"] = [pt.k for pt in points]
             return df
@@ -77,15 +87,21 @@ class Result:
         colloc = tr.collocation_points
         ctimes = [tr.collocation_time(pt) for pt in colloc]
         parts = [tr.point_vars(pt) for pt in colloc]
-        params = pd.Series([pe.value(b.p[i]) for i in range(s.n_p)], index=[f"p{i}" for i in range(s.n_p)],
-                           dtype=float)
+        params = pd.Series(
+            [pe.value(b.p[i]) for i in range(s.n_p)], index=[f"p{i}" for i in range(s.n_p)], dtype=float
+        )
         return cls(
-            status, message, objective, iterations,
+            status,
+            message,
+            objective,
+            iterations,
             frame(tr.points, [pt.time for pt in tr.points], [tr.state_vars(pt) for pt in tr.points], "x"),
             frame(colloc, ctimes, [p[1] for p in parts], "dx"),
             frame(colloc, ctimes, [p[2] for p in parts], "y"),
             frame(colloc, ctimes, [p[3] for p in parts], "u"),
-            params, dict(timing), dict(info or {}),
+            params,
+            dict(timing),
+            dict(info or {}),
         )
 
     # plotting -------------------------------------------------------------------------------------------
@@ -124,13 +140,21 @@ class Result:
         """Write the result as one JSON file (floats round-trip exactly). Returns the path."""
         path = Path(path)
         payload = {
-            "status": self.status, "message": self.message, "objective": self.objective,
-            "iterations": self.iterations, "timing": self.timing, "info": self.info,
+            "status": self.status,
+            "message": self.message,
+            "objective": self.objective,
+            "iterations": self.iterations,
+            "timing": self.timing,
+            "info": self.info,
             "parameters": self.parameters.to_dict(),
         }
         for name in ("states", "derivatives", "algebraic", "controls"):
             df = getattr(self, name)
-            payload[name] = {"index": df.index.tolist(), "columns": list(df.columns), "data": df.to_numpy().tolist()}
+            payload[name] = {
+                "index": df.index.tolist(),
+                "columns": list(df.columns),
+                "data": df.to_numpy().tolist(),
+            }
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(payload))
         return path
@@ -142,11 +166,19 @@ class Result:
         frames = {}
         for name in ("states", "derivatives", "algebraic", "controls"):
             part = payload[name]
-            df = pd.DataFrame(part["data"], index=pd.Index(part["index"], name="time", dtype=float),
-                              columns=part["columns"])
+            df = pd.DataFrame(
+                part["data"], index=pd.Index(part["index"], name="time", dtype=float), columns=part["columns"]
+            )
             for col in df.columns:
                 df[col] = df[col].astype(int if col in ("element", "point") else float)
             frames[name] = df
-        return cls(payload["status"], payload["message"], payload["objective"], payload["iterations"],
-                   parameters=pd.Series(payload["parameters"], dtype=float), timing=payload["timing"],
-                   info=payload["info"], **frames)
+        return cls(
+            payload["status"],
+            payload["message"],
+            payload["objective"],
+            payload["iterations"],
+            parameters=pd.Series(payload["parameters"], dtype=float),
+            timing=payload["timing"],
+            info=payload["info"],
+            **frames,
+        )
