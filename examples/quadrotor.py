@@ -21,7 +21,6 @@ Run from the repository root: ``python -m examples.quadrotor [--roots radau] [--
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -116,26 +115,19 @@ class Quadrotor:
 
 def main(argv: Sequence[str] | None = None):
     """Solve the flight, print a summary, write a plot; returns the pyomo_robocop Result."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--roots", choices=("radau", "legendre", "explicit"), default="radau")
-    parser.add_argument("--ncolloc", type=int, default=1)
-    parser.add_argument("--plot", type=Path, default=Path(__file__).parent / "output" / "quadrotor.png")
-    args = parser.parse_args(argv)
+    # imported here so the problem class above stays usable without the solver package
+    from pyomo_robocop.cli import run_example
 
-    # Imported here so the problem class above stays usable without the solver package.
-    import pyomo_robocop as prc
-
-    tr = prc.transcribe(Quadrotor(), roots=args.roots, ncolloc=args.ncolloc)
-    res = prc.solve(tr, options={"tol": 1e-6, "mu_strategy": "monotone"})
-    print(res.summary())
-    ref = REFERENCE.get((args.roots, args.ncolloc))
-    if ref is not None and res.objective is not None:
-        rel = abs(res.objective / ref["objective"] - 1)
-        print(f"reference objective: {ref['objective']:.10g}   relative difference: {rel:.1e}")
-    args.plot.parent.mkdir(parents=True, exist_ok=True)
-    res.plot(args.plot, title=f"quadrotor, {args.roots} K={args.ncolloc}")
-    print(f"plot written to {args.plot}")
-    return res
+    return run_example(
+        Quadrotor,
+        "quadrotor",
+        __doc__.splitlines()[0],
+        REFERENCE,
+        ncolloc=1,
+        options={"tol": 1e-6, "mu_strategy": "monotone"},
+        plot_dir=Path(__file__).parent / "output",
+        argv=argv,
+    )
 
 
 if __name__ == "__main__":

@@ -45,3 +45,13 @@ def test_fixed_endpoint_examples(ipopt, problem, ref, roots, ncolloc, options):
     assert res.objective == pytest.approx(ref["objective"], rel=1e-4)
     # the final state is pinned by bounds_finaltime(): equality up to Ipopt's tolerance
     assert res.final_state == pytest.approx(np.array(ref["final_state"]), abs=1e-6)
+
+
+def test_example_script_end_to_end(ipopt, tmp_path, capsys):
+    import pendulum
+
+    res = pendulum.main(["--roots", "legendre", "--plot", str(tmp_path / "p.png")])
+    out = capsys.readouterr().out
+    assert res.status == "optimal"
+    assert "relative difference" in out and "plot written" in out
+    assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
