@@ -9,6 +9,7 @@ Typical use::
 """
 
 from pyomo_robocop.model import Transcription, transcribe
+from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.results import Result
 from pyomo_robocop.solve import IpoptNotFoundError, ModelNotReadyError, find_ipopt, run_ipopt, solve
@@ -16,6 +17,7 @@ from pyomo_robocop.solve import IpoptNotFoundError, ModelNotReadyError, find_ipo
 __all__ = [
     "IpoptNotFoundError",
     "ModelNotReadyError",
+    "OCP",
     "ProblemError",
     "Result",
     "Transcription",
