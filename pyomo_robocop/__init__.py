@@ -8,11 +8,20 @@ Typical use::
     print(res.summary()); res.plot("plot.png")
 """
 
+import pyomo_robocop.transform  # noqa: F401  (registers the robocop.* transformations)
 from pyomo_robocop.model import Transcription, transcribe
 from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.results import Result
-from pyomo_robocop.solve import IpoptNotFoundError, ModelNotReadyError, find_ipopt, run_ipopt, solve
+from pyomo_robocop.solve import (
+    IpoptNotFoundError,
+    ModelNotReadyError,
+    find_ipopt,
+    run_ipopt,
+    solve,
+    solve_mpcc,
+    solve_ocp_mpcc,
+)
 
 __all__ = [
     "IpoptNotFoundError",
@@ -24,6 +33,8 @@ __all__ = [
     "find_ipopt",
     "run_ipopt",
     "solve",
+    "solve_mpcc",
+    "solve_ocp_mpcc",
     "transcribe",
 ]
 __version__ = "0.1.0"

@@ -129,7 +129,7 @@ def run_ipopt(
         results = solver.solve(model, options=opts, logfile=logfile, load_solutions=False, tee=False)
         with open(logfile) as fh:
             log = fh.read()
-    except (RuntimeError, ValueError) as err:  # Pyomo's error for a crashed executable or unreadable .sol
+    except (RuntimeError, ValueError, OSError) as err:  # crashed executable, no or unreadable .sol file
         with open(logfile) as fh:
             log = fh.read()
         return IpoptRun(

@@ -1,0 +1,176 @@
+"""Unit tests of the robocop.complementarity transformation on hand-written Pyomo models.
+
+Numbers are checked against closed forms: with 0 ≤ x1 ⊥ x2 ≥ 0 and min ½((x1-1)² + (x2-1)²) started
+off the diagonal, every relaxation at δ = 1e-4 must land within its relaxed set next to (1, 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pyomo.environ as pe
+import pytest
+from pyomo.mpec import Complementarity, complements
+
+import pyomo_robocop.transform  # noqa: F401  (registers robocop.complementarity)
+from pyomo_robocop.solve.ipopt import ModelNotReadyError, run_ipopt
+from pyomo_robocop.solve.mpcc import solve_mpcc
+from pyomo_robocop.transform.complementarity import (
+    RELAXATIONS,
+    ComplementarityError,
+    get_relaxation,
+    measure,
+)
+
+DELTA = 1e-4
+
+
+def corner_model():
+    m = pe.ConcreteModel()
+    m.x = pe.Var([1, 2], bounds=(0, None))
+    m.x[1].set_value(0.9)
+    m.x[2].set_value(0.2)
+    m.f = pe.Objective(expr=0.5 * ((m.x[1] - 1) ** 2 + (m.x[2] - 1) ** 2))
+    m.cc = Complementarity(expr=complements(m.x[1] >= 0, m.x[2] >= 0))
+    return m
+
+
+def apply(m, **kw):
+    pe.TransformationFactory("robocop.complementarity").apply_to(m, **kw)
+    return get_relaxation(m)
+
+
+@pytest.mark.parametrize("relaxation", RELAXATIONS)
+def test_each_relaxation_solves_into_its_relaxed_set(relaxation):
+    m = corner_model()
+    record = apply(m, relaxation=relaxation, delta=DELTA)
+    run = run_ipopt(m, {"bound_relax_factor": 0, "tol": 1e-10})
+    assert run.status == "optimal"
+    x1, x2 = pe.value(m.x[1]), pe.value(m.x[2])
+    assert x1 == pytest.approx(1.0, abs=2e-2) and x2 <= 2e-2
+    product = x1 * x2
+    if relaxation in ("scholtes", "scholtes_sum"):
+        assert product <= DELTA * (1 + 1e-6)
+    elif relaxation in ("scholtes_equality", "fischer_burmeister"):
+        assert product == pytest.approx(DELTA, rel=1e-6)  # the FB zero set is G·H = δ
+    elif relaxation == "kanzow_schwartz":
+        assert min(x1, x2) <= math.sqrt(DELTA) * (1 + 1e-6)
+    else:  # penalty forms: a product of size δ costs one unit, the optimum keeps it far below δ
+        assert product <= DELTA
+    assert measure(record).product == pytest.approx(product, abs=1e-12)
+
+
+def test_delta_is_a_mutable_param_and_no_rebuild_is_needed():
+    m = corner_model()
+    record = apply(m, delta=1e-2)
+    rows_before = list(record.block.component_data_objects(pe.Constraint))
+    record.delta.set_value(1e-6)
+    run_ipopt(m, {"bound_relax_factor": 0, "tol": 1e-10})
+    assert pe.value(m.x[1] * m.x[2]) <= 1e-6 * (1 + 1e-6)
+    assert list(record.block.component_data_objects(pe.Constraint)) == rows_before
+
+
+def test_variable_sides_need_no_auxiliary_and_nonzero_bounds_are_shifted():
+    m = pe.ConcreteModel()
+    m.a = pe.Var(initialize=3.0)  # no bound of its own: the side a >= 2 becomes its lower bound
+    m.b = pe.Var(bounds=(None, 10), initialize=1.0)
+    m.f = pe.Objective(expr=(m.a - 4) ** 2 + (m.b - 1) ** 2)
+    m.cc = Complementarity(expr=complements(m.a >= 2, m.b <= 5))  # upper-bound side: G = 5 - b
+    record = apply(m, delta=0.0)
+    assert len(record.block.aux) == 0
+    assert m.a.lb == 2 and m.b.ub == 5
+    run_ipopt(m, {"bound_relax_factor": 0})
+    # branch b = 5 costs 16, branch a = 2 costs 4: optimum a = 2, b = 1
+    assert pe.value(m.a) == pytest.approx(2, abs=1e-6) and pe.value(m.b) == pytest.approx(1, abs=1e-6)
+    assert measure(record).min_residual <= 1e-6
+
+
+def test_expression_side_gets_one_auxiliary_variable_and_is_measured_on_the_expression():
+    m = pe.ConcreteModel()
+    m.x = pe.Var(bounds=(0, None), initialize=1.0)
+    m.y = pe.Var(bounds=(0, None), initialize=1.0)
+    m.f = pe.Objective(expr=2 * m.x - m.y)
+    m.cc = Complementarity(expr=complements(0 <= m.y, m.y - m.x >= 0))
+    record = apply(m)
+    assert len(record.block.aux) == 1 and len(record.block.aux_def) == 1
+    m.x.set_value(0.5)
+    m.y.set_value(2.0)
+    res = measure(record)
+    assert res.min_residual == pytest.approx(1.5) and res.product == pytest.approx(3.0)
+
+
+def test_mixed_complementarity_box_side():
+    m = pe.ConcreteModel()
+    m.x = pe.Var(initialize=0.5)
+    m.f = pe.Objective(expr=(m.x - 2) ** 2)
+    # x = argmin over [0, 1] of ½x² - 0.3x  ⇔  0 ≤ x ≤ 1 ⊥ x - 0.3  ⇒  x = 0.3
+    m.cc = Complementarity(expr=complements(pe.inequality(0, m.x, 1), m.x - 0.3))
+    out = solve_mpcc(m)
+    assert out.status == "optimal"
+    assert pe.value(m.x) == pytest.approx(0.3, abs=1e-7)
+    assert len(get_relaxation(m).relaxed) == 2  # (x - 0) ⊥ g⁺ and (1 - x) ⊥ g⁻
+
+
+def test_mixed_complementarity_from_variable_bounds():
+    m = pe.ConcreteModel()
+    m.x = pe.Var(bounds=(0, 1), initialize=0.5)
+    m.f = pe.Objective(expr=(m.x - 2) ** 2)
+    m.cc = Complementarity(expr=complements(m.x, m.x - 1.5))  # x = clip(1.5) = 1
+    out = solve_mpcc(m)
+    assert out.status == "optimal" and pe.value(m.x) == pytest.approx(1.0, abs=1e-7)
+
+
+def test_no_finite_bound_on_either_side_is_refused():
+    m = pe.ConcreteModel()
+    m.x = pe.Var()
+    m.y = pe.Var()
+    m.f = pe.Objective(expr=m.x**2 + m.y**2)
+    m.cc = Complementarity(expr=complements(m.x, m.y))
+    with pytest.raises(ComplementarityError, match="neither side has a finite bound"):
+        apply(m)
+
+
+def test_a_fixed_variable_in_a_pair_is_refused():
+    m = corner_model()
+    m.x[2].fix(0.0)
+    with pytest.raises(ComplementarityError, match="fixed variable x\\[2\\]"):
+        apply(m)
+
+
+def test_untransformed_complementarity_reaching_the_writer_is_a_clear_error():
+    with pytest.raises(ModelNotReadyError, match="robocop.complementarity"):
+        run_ipopt(corner_model())
+
+
+def test_transforming_twice_is_refused():
+    m = corner_model()
+    apply(m)
+    with pytest.raises(ComplementarityError, match="already transformed"):
+        apply(m)
+
+
+def test_unknown_relaxation_name_is_refused():
+    with pytest.raises(ValueError):
+        apply(corner_model(), relaxation="scholtes_typo")
+
+
+def test_infeasible_relaxed_problem_gives_failed_status_with_reason():
+    m = corner_model()
+    m.both = pe.Constraint(expr=m.x[1] + m.x[2] >= 1)
+    m.prod = pe.Constraint(expr=m.x[1] * m.x[2] >= 0.5)  # contradicts x1·x2 ≤ δ for δ < 0.5
+    out = solve_mpcc(m, delta0=1e-3)
+    assert out.status == "failed"
+    assert "infeasible" in out.message
+
+
+def test_iteration_limit_gives_a_non_optimal_status_with_reason():
+    m = corner_model()
+    out = solve_mpcc(m, options={"max_iter": 1}, max_backoffs=0)
+    assert out.status == "failed"
+    assert "max_iterations" in out.message
+
+
+def test_outer_iteration_limit_is_reported():
+    out = solve_mpcc(corner_model(), max_outer=2, polish=False)
+    assert out.status == "max_outer_iterations"
+    assert len(out.trace) == 2
