@@ -20,6 +20,13 @@ def test_iteration_limit_is_not_optimal(ipopt):
     assert res.iterations == 3
 
 
+def test_rejected_option_is_an_error_status(ipopt):
+    # ipopt exits non-zero on an option it does not know (3.11's AMPL driver knows far fewer than 3.14's)
+    res = prc.solve(prc.transcribe(InvertedPendulum()), {"no_such_option": 1})
+    assert res.status == "error"
+    assert "no_such_option" in res.message
+
+
 def test_infeasible_problem_is_reported(ipopt):
     tr = prc.transcribe(InvertedPendulum())
     # |τ| ≤ 10 cannot hold the pendulum at θ = π/2 and also reach θ = 3 at rest in the first second

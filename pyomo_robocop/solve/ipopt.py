@@ -9,15 +9,15 @@ reported as optimal.
 from __future__ import annotations
 
 import io
-import os
 import re
-import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import pyomo.environ as pe
+from pyomo.common.errors import ApplicationError
 from pyomo.common.log import LoggingIntercept
+from pyomo.common.tee import capture_output
 from pyomo.mpec import Complementarity
 
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
@@ -90,6 +90,7 @@ def _parse_log(log: str) -> tuple[str, str, int | None, dict[str, float]]:
     timing = {}
     for key, pattern in (
         ("ipopt_cpu", r"Total (?:CPU secs|seconds) in IPOPT \(w/o function evaluations\)\s*=\s*([\d.eE+-]+)"),
+        ("ipopt_total", r"Total seconds in IPOPT\s*=\s*([\d.eE+-]+)"),  # 3.14 prints one total
         (
             "function_evaluations",
             r"Total (?:CPU secs|seconds) in NLP function evaluations\s*=\s*([\d.eE+-]+)",
@@ -122,27 +123,26 @@ def run_ipopt(
     exe = executable or find_ipopt()
     opts = _adapt_options(options or {}, exe)
     solver = pe.SolverFactory("ipopt", executable=exe.path)
-    fd, logfile = tempfile.mkstemp(prefix="robocop-ipopt-", suffix=".log")
-    os.close(fd)
+    output, pyomo_log = io.StringIO(), io.StringIO()
     start = time.perf_counter()
     try:
-        results = solver.solve(model, options=opts, logfile=logfile, load_solutions=False, tee=False)
-        with open(logfile) as fh:
-            log = fh.read()
-    except (RuntimeError, ValueError, OSError) as err:  # crashed executable, no or unreadable .sol file
-        with open(logfile) as fh:
-            log = fh.read()
+        # tee into a buffer: Pyomo keeps no log file when ipopt exits non-zero (e.g. an unknown option)
+        with capture_output(output), LoggingIntercept(pyomo_log, "pyomo"):
+            results = solver.solve(model, options=opts, load_solutions=False, tee=True)
+    except (ApplicationError, RuntimeError, ValueError, OSError) as err:  # non-zero exit, crash, bad .sol
+        log = output.getvalue()
+        tail = " | ".join(log.strip().splitlines()[-2:])
+        log += pyomo_log.getvalue()
         return IpoptRun(
             "error",
-            f"ipopt run failed: {err}",
+            f"ipopt run failed: {err}" + (f": {tail}" if tail else ""),
             None,
             None,
             {"solve_total": time.perf_counter() - start},
             log,
             exe.path,
         )
-    finally:
-        os.unlink(logfile)
+    log = output.getvalue()
     status, message, iterations, timing = _parse_log(log)
     objective = None
     if len(results.solution) > 0:
