@@ -88,3 +88,13 @@ def test_explicit_euler_labels_states_and_controls_by_their_own_times(ipopt):
     # states x_0 … x_T at t_0 … t_T; controls of element e at its start t_e (the reference labels both t_e)
     assert res.states.index.to_numpy() == pytest.approx(0.05 * np.arange(151))
     assert res.controls.index.to_numpy() == pytest.approx(0.05 * np.arange(150))
+
+
+def test_any_ipopt_option_reaches_either_version(ipopt):
+    # 3.11's AMPL driver rejects `sb` and `print_timing_statistics` as command-line keywords; they go
+    # through an options file there, and straight through on 3.14
+    res = prc.solve(prc.transcribe(InvertedPendulum()), {"sb": "yes", "print_timing_statistics": "yes"})
+    assert res.status == "optimal"
+    assert res.objective == pytest.approx(19.88562742, rel=1e-8)
+    res = prc.solve(prc.transcribe(InvertedPendulum()), {"max_wall_time": 1e3, "max_iter": 2})
+    assert res.status == "max_iterations" and res.iterations == 2

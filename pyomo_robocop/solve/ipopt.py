@@ -9,7 +9,10 @@ reported as optimal.
 from __future__ import annotations
 
 import io
+import os
 import re
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -75,13 +78,23 @@ def check_model_ready(model: pe.Block) -> None:
             )
 
 
-def _adapt_options(options: dict[str, Any], exe: IpoptExecutable) -> dict[str, Any]:
+def _adapt_options(options: dict[str, Any], exe: IpoptExecutable, workdir: str) -> dict[str, Any]:
+    """Options as this executable takes them.
+
+    3.14's AMPL driver accepts every Ipopt option on its command line; 3.11's knows only a subset of
+    keywords (it stops at ``sb`` or ``print_timing_statistics``), so for 3.11 every option goes into an
+    Ipopt options file passed with ``option_file_name``, which reads all of them.
+    """
     out = dict(options)
-    if exe.version < (3, 14):
-        for new, old in _OPTIONS_SINCE_3_14.items():
-            if new in out:
-                out[old] = out.pop(new)
-    return out
+    if exe.version >= (3, 14) or not out:
+        return out
+    for new, old in _OPTIONS_SINCE_3_14.items():
+        if new in out:
+            out[old] = out.pop(new)
+    path = os.path.join(workdir, "ipopt.opt")
+    with open(path, "w") as fh:
+        fh.writelines(f"{key} {value}\n" for key, value in out.items())
+    return {"option_file_name": path}
 
 
 def _parse_log(log: str) -> tuple[str, str, int | None, dict[str, float]]:
@@ -121,7 +134,14 @@ def run_ipopt(
     """
     check_model_ready(model)
     exe = executable or find_ipopt()
-    opts = _adapt_options(options or {}, exe)
+    workdir = tempfile.mkdtemp(prefix="robocop-ipopt-")
+    try:
+        return _run(model, _adapt_options(options or {}, exe, workdir), exe)
+    finally:
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
+def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRun:
     solver = pe.SolverFactory("ipopt", executable=exe.path)
     output, pyomo_log = io.StringIO(), io.StringIO()
     start = time.perf_counter()
