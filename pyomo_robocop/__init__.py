@@ -9,7 +9,7 @@ Typical use::
 """
 
 import pyomo_robocop.transform  # noqa: F401  (registers the robocop.* transformations)
-from pyomo_robocop.model import Transcription, transcribe
+from pyomo_robocop.model import Mode, ModeError, ModeTranscription, Transcription, transcribe, transcribe_modes
 from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.results import Result
@@ -25,6 +25,9 @@ from pyomo_robocop.solve import (
 
 __all__ = [
     "IpoptNotFoundError",
+    "Mode",
+    "ModeError",
+    "ModeTranscription",
     "ModelNotReadyError",
     "OCP",
     "ProblemError",
@@ -36,5 +39,6 @@ __all__ = [
     "solve_mpcc",
     "solve_ocp_mpcc",
     "transcribe",
+    "transcribe_modes",
 ]
 __version__ = "0.1.0"

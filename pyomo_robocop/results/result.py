@@ -170,7 +170,7 @@ class Result:
                 part["data"], index=pd.Index(part["index"], name="time", dtype=float), columns=part["columns"]
             )
             for col in df.columns:
-                df[col] = df[col].astype(int if col in ("element", "point") else float)
+                df[col] = df[col].astype(int if col in ("element", "point", "mode") else float)
             frames[name] = df
         return cls(
             payload["status"],

@@ -22,4 +22,6 @@ def solve(
     run = run_ipopt(tr.model, {**DEFAULT_OPTIONS, **(options or {})}, executable)
     timing = {**tr.timing, **run.timing}
     info = {"executable": run.executable, "scheme": tr.scheme, "ncolloc": tr.ncolloc}
-    return Result.from_transcription(tr, run.status, run.message, run.objective, run.iterations, timing, info)
+    result = Result.from_transcription(tr, run.status, run.message, run.objective, run.iterations, timing, info)
+    # a mode-sequence transcription adds physical time, the mode index and the durations
+    return tr.annotate(result) if hasattr(tr, "annotate") else result

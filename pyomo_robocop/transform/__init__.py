@@ -7,5 +7,15 @@ from pyomo_robocop.transform.complementarity import (
     get_relaxation,
     measure,
 )
+from pyomo_robocop.transform.mode_sequence import ModeSequence, ModeSequenceTransformation, get_mode_sequence
 
-__all__ = ["RELAXATIONS", "ComplementarityError", "ComplementarityRelaxation", "get_relaxation", "measure"]
+__all__ = [
+    "RELAXATIONS",
+    "ComplementarityError",
+    "ComplementarityRelaxation",
+    "ModeSequence",
+    "ModeSequenceTransformation",
+    "get_mode_sequence",
+    "get_relaxation",
+    "measure",
+]
