@@ -15,8 +15,9 @@ setup: $(STAMP) ipopt
 $(PY):
 	bash scripts/bootstrap_python.sh $(VENV)
 
+# the comparison notebooks (CasADi) are part of the test suite, so `make test` installs that extra too
 $(STAMP): setup.cfg pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare]'
 	touch $@
 
 ipopt: | $(PY)
@@ -27,6 +28,9 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest -q tests
+
+compare: setup
+	$(PY) comparisons/run_all.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .

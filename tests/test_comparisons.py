@@ -1,0 +1,60 @@
+"""The comparison notebooks (comparisons/*.ipynb) run end to end and both tools reach the same optimum.
+
+Each notebook is executed with nbclient in a kernel of this interpreter (``harness.execute_notebook``), with
+one timed run per tool and no warm-up (``ROBOCOP_COMPARE_REPEATS=1``, ``ROBOCOP_COMPARE_WARMUP=0``); it writes
+its summary ``<system>.csv`` into the folder given by ``ROBOCOP_COMPARE_OUT``, which the test reads back.
+
+Tolerances: both tools solve the same NLP to Ipopt's tol = 1e-6 from the same guess and reach the same local
+optimum (observed relative objective differences ≤ 1e-12, final states equal to 1e-15), so the issue's rel 1e-6
+on the objective and 1e-6 on the final state leave room for other Ipopt/MUMPS builds without admitting a
+different local optimum (the acrobot's other one is J = 101.12).  The objective is also checked against the
+example's reference value (PyRoboCOP's, rel 1e-6).  No timing is asserted (speed is for the benchmarks).
+Needs the ``compare`` extra (casadi and the notebook tools), which ``make test`` installs; without it the
+module fails to import with a message saying so (no silent skip).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+try:
+    import casadi  # noqa: F401
+    import ipykernel  # noqa: F401
+    import nbclient  # noqa: F401
+    import nbformat  # noqa: F401
+except ImportError as err:
+    raise ImportError(f"{err}: the comparison tests need the compare extra: pip install -e '.[compare]'") from None
+
+COMPARISONS = Path(__file__).resolve().parents[1] / "comparisons"
+sys.path.insert(0, str(COMPARISONS))
+
+import acrobot  # noqa: E402  (examples/ is on sys.path via conftest)
+import harness  # noqa: E402
+import pendulum  # noqa: E402
+import quadrotor  # noqa: E402
+
+SYSTEMS = {"pendulum": pendulum.REFERENCE, "acrobot": acrobot.REFERENCE, "quadrotor": quadrotor.REFERENCE}
+
+
+@pytest.mark.parametrize("system", list(SYSTEMS))
+def test_notebook_both_tools_same_optimum(system, tmp_path, ipopt):
+    env = {harness.ENV_REPEATS: "1", harness.ENV_WARMUP: "0", harness.ENV_OUT: str(tmp_path)}
+    harness.execute_notebook(COMPARISONS / f"{system}.ipynb", env=env, timeout=600)
+
+    summary = pd.read_csv(tmp_path / f"{system}.csv").set_index("tool")
+    ours, theirs = summary.loc["pyomo_robocop"], summary.loc["CasADi"]
+    reference = SYSTEMS[system][("radau", 1)]
+    assert ours["status"] == "optimal" and theirs["status"] == "optimal"
+    assert ours["objective"] == pytest.approx(theirs["objective"], rel=1e-6)
+    assert ours["objective"] == pytest.approx(reference["objective"], rel=1e-6)
+    cols = [c for c in summary.columns if c.startswith("xf")]
+    assert len(cols) == len(reference["final_state"])
+    np.testing.assert_allclose(ours[cols].to_numpy(float), theirs[cols].to_numpy(float), rtol=1e-6, atol=1e-6)
+    # the same NLP on both sides: Ipopt optimises over as many variables and rows
+    assert (ours["n_ipopt"], ours["m_ipopt"]) == (theirs["n_ipopt"], theirs["m_ipopt"])
+    assert (tmp_path / f"{system}.png").stat().st_size > 0
