@@ -132,12 +132,20 @@ class Transcription:
         )
 
 
-def transcribe(problem: Any, roots: str = "radau", ncolloc: int = 1, method: str = "direct") -> Transcription:
+def transcribe(
+    problem: Any,
+    roots: str = "radau",
+    ncolloc: int = 1,
+    method: str = "direct",
+    collision: dict[str, Any] | None = None,
+) -> Transcription:
     """Build and discretise the Pyomo model of a PyRoboCOP-style problem.
 
     ``roots``: ``"radau"``, ``"legendre"``, ``"implicit_euler"``, ``"explicit_euler"`` (alias ``"explicit"``);
     ``ncolloc``: collocation points per element (1–5; 1 for the Euler schemes); ``method``: ``"direct"``
-    or ``"pyomo.dae"`` (module docstring).  Returns a :class:`Transcription`; raises
+    or ``"pyomo.dae"`` (module docstring); ``collision``: options for the polytope-distance blocks of a class
+    with ``get_objects_info`` (``separation``, ``smoothing``, ``start`` … of
+    :func:`pyomo_robocop.transform.collision.add_user_objects`).  Returns a :class:`Transcription`; raises
     :class:`~pyomo_robocop.problem.ProblemError` on a malformed class.
     """
     scheme = canonical_scheme(roots, ncolloc)
@@ -162,6 +170,16 @@ def transcribe(problem: Any, roots: str = "radau", ncolloc: int = 1, method: str
         _set_dae_bounds_and_guess(tr)
     _add_residuals(tr)
     _add_complementarity(tr)
+    if has_hook(problem, "get_objects_info"):
+        # the class declares polytopes (spec §4): add the distance KKT blocks of robocop.collision at every
+        # collocation point. Imported here: the transformation itself works on any model, and lives in transform/
+        from pyomo_robocop.transform.collision import add_user_objects
+
+        add_user_objects(tr, **(collision or {}))
+    elif collision:
+        raise ProblemError(
+            f"collision options {sorted(collision)} given, but {type(problem).__name__} has no get_objects_info()"
+        )
     _add_objective(tr)
     total = time.perf_counter() - start
     tr.timing = {"build": total - discretise_seconds, "discretise": discretise_seconds}

@@ -1,5 +1,12 @@
 """Transformations of Pyomo models; importing this package registers them with TransformationFactory."""
 
+from pyomo_robocop.transform.collision import (
+    CollisionError,
+    add_collision_blocks,
+    add_user_objects,
+    check_distances,
+    get_collision,
+)
 from pyomo_robocop.transform.complementarity import (
     RELAXATIONS,
     ComplementarityError,
@@ -10,7 +17,12 @@ from pyomo_robocop.transform.complementarity import (
 from pyomo_robocop.transform.mode_sequence import ModeSequence, ModeSequenceTransformation, get_mode_sequence
 
 __all__ = [
+    "CollisionError",
     "RELAXATIONS",
+    "add_collision_blocks",
+    "add_user_objects",
+    "check_distances",
+    "get_collision",
     "ComplementarityError",
     "ComplementarityRelaxation",
     "ModeSequence",

@@ -1,0 +1,164 @@
+"""Planar pushing with slipping among obstacles (spec §6.9): contact complementarity with collision avoidance.
+
+The pusher–slider of :mod:`pushing_slipping` (spec §6.8; states (x, y, θ, x3), controls (f_n, f_t),
+algebraic (y0 … y3), pairs y1 ⊥ y2 and y0 ⊥ y3) pushed from (0, 0, 0) to the goal (0.5, 0.5, 0), which lies
+in the 0.14-wide gap between two static square obstacles of half-side 0.05 centred (0.5, 0.62) and
+(0.5, 0.38).  L = (x - 0.5)² + (y - 0.5)² + θ² + x3²; T = 100 elements of 0.1 s.
+
+Objects (3 × 4 vertex matrices, z = 0): [obstacle, slider, obstacle]; slider vertex k at
+(x, y) + 0.0636396 (cos(π/4 + kπ/2 - θ), sin(π/4 + kπ/2 - θ)) — the reference rotates the outline by -θ
+while the dynamics rotate by +θ (spec §8.3), copied to match its numbers.  Two slider–obstacle pairs, 16
+collision complementarity pairs per element besides the 2 contact pairs (n_cc = 18 after augmentation).
+
+Two solves are printed:
+
+* reference settings — PyRoboCOP ``compl = 1`` (Σ φ over *all* 18 pairs of an element ≤ n_cc²·δ_ref, our
+  ``scholtes_sum`` grouped by element with δ = n_cc·δ_ref) and δ following Ipopt's barrier parameter to the
+  floor δ_ref = 1e-6 (the outer-sequence replacement of ``compladapt = 1``), the reference's zero start of
+  the collision variables, Ipopt tol 1e-6;
+* our default loop — ``scholtes`` per pair from δ = 1 by κ = 0.1 to a measured residual ≤ 1e-8, collision
+  variables started at the projection (closest points of the initial guess).
+
+Run from the repository root: ``python examples/pushing_obstacles.py [--no-gif]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from car_parking import animate_scene, plot_scene, square, transcribe_with_objects  # noqa: E402
+from pushing_slipping import PlanarPusherSlipping, reference_rule  # noqa: E402
+
+# Spec §6.9 / Appendix A (code version, the repository's test class)
+REFERENCE = {
+    "objective": 4.961292567,
+    "final_x3": -5.78e-5,
+    "iterations": 466,
+    "n_ipopt": 5604,
+    "m_ipopt": 3700,
+    "objective_rel_tol": 1e-4,
+}
+
+SLIDER_RADIUS = 0.0636396  # the reference's 0.045·√2, truncated as it stores it
+
+
+class PushingObstacles(PlanarPusherSlipping):
+    """Pusher–slider with stick/slip contact and two static obstacles; objects [obstacle, slider, obstacle]."""
+
+    def __init__(self, goal=(0.5, 0.5, 0.0), obstacles=((0.5, 0.62), (0.5, 0.38)), T: int = 100, dt: float = 0.1):
+        super().__init__((goal[0], goal[1]), T=T, dt=dt)
+        self.goal = (float(goal[0]), float(goal[1]), float(goal[2]))  # objective and final bounds read it
+        self.obstacles = [square(cx, cy, 0.05) for cx, cy in obstacles]
+        self.car_index = 1  # the moving object (name shared with the car example's plotting helpers)
+
+    def get_objects_info(self):
+        return 3, [False, True, False], [4, 4, 4]
+
+    def get_object_vertices(self, verts, ind, x, xdot, y, u):
+        """Fill verts (3 × 4): the slider's square (rotated by -θ, as the reference) or an obstacle."""
+        if ind == 1:
+            for k in range(4):
+                angle = np.pi / 4 + k * np.pi / 2 - x[2]
+                verts[0, k] = x[0] + SLIDER_RADIUS * np.cos(angle)
+                verts[1, k] = x[1] + SLIDER_RADIUS * np.sin(angle)
+                verts[2, k] = 0.0
+        else:
+            verts[:, :] = self.obstacles[0 if ind == 0 else 1]
+
+
+def solve_reference(problem=None, **collision):
+    """Reference settings (module docstring); returns (Result, tr, record)."""
+    from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
+    from pyomo_robocop.transform.collision import element_of
+
+    collision.setdefault("start", "zeros")
+    tr, record = transcribe_with_objects(problem or PushingObstacles(), **collision)
+    n = problem.n_cc if problem else 2
+    n += record.n_complementarity // len(record.points)  # pairs per element after augmentation (18)
+    res = solve_ocp_mpcc(
+        tr,
+        "scholtes_sum",
+        delta0=n * 0.1,
+        rule=reference_rule(n),
+        delta_min=n * 1e-6,
+        stop="delta_floor",
+        mu_init_factor=1.0 / n,
+        polish=False,
+        options={"tol": 1e-6},
+        transform_options={"group_by": element_of(tr)},
+    )
+    return res, tr, record
+
+
+def solve_default(problem=None, **collision):
+    """Our default loop (module docstring); returns (Result, tr, record)."""
+    from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
+
+    tr, record = transcribe_with_objects(problem or PushingObstacles(), **collision)
+    return solve_ocp_mpcc(tr, "scholtes"), tr, record
+
+
+def report(label: str, res, tr, record, seconds: float, ref_value: float | None = None) -> dict:
+    """Print objective, iterations, residual and the true distances; return them."""
+    from pyomo_robocop.transform.collision import check_distances
+
+    line = f"{label}: {res.status:8s} J = {res.objective:.10g}"
+    if ref_value is not None:
+        line += f"  (reference {ref_value:.10g}, rel. diff {abs(res.objective / ref_value - 1):.1e})"
+    print(
+        line + f"  Ipopt iterations {res.iterations}, {seconds:.1f} s, residual {res.info['residual']:.1e}, "
+        f"final x3 {res.final_state[3]:.3e}"
+    )
+    df = check_distances(tr, record, n_inner=10)
+    out = {"objective": res.objective, "status": res.status, "iterations": res.iterations, "seconds": seconds}
+    parts = []
+    for (i, j), part in df.groupby(["i", "j"]):
+        at_points = float(part.loc[part.kind == "point", "distance"].min())
+        inside = float(part.loc[part.kind == "inner", "distance"].min())
+        out[i, j] = (at_points, inside)
+        parts.append(f"pair ({i},{j}): {at_points:.5f} at points, {inside:.5f} inside elements")
+    print("  true min distance: " + "; ".join(parts) + f"  (ε_ij = {record.pairs[0].separation})")
+    return out
+
+
+def main(argv: Sequence[str] | None = None):
+    """Solve with the reference's settings and the default loop; plot and animate; returns the numbers."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--outdir", type=Path, default=Path(__file__).parent / "output")
+    parser.add_argument("--no-gif", action="store_true")
+    args = parser.parse_args(argv)
+    numbers = {}
+    t0 = time.perf_counter()
+    ref, tr_ref, rec_ref = solve_reference(PushingObstacles())
+    numbers["reference"] = report(
+        "reference settings", ref, tr_ref, rec_ref, time.perf_counter() - t0, REFERENCE["objective"]
+    )
+    t0 = time.perf_counter()
+    ours, tr, rec = solve_default(PushingObstacles())
+    numbers["default"] = report("default loop      ", ours, tr, rec, time.perf_counter() - t0)
+    print(f"objective difference default - reference settings: {ours.objective - ref.objective:+.3e}")
+    problem = tr.problem
+    best = ours if ours.status == "optimal" else ref
+    plot = plot_scene(
+        problem,
+        best,
+        args.outdir / "pushing_obstacles.png",
+        f"pushing among obstacles, J = {best.objective:.6g}",
+        [1],
+    )
+    print(f"plot written to {plot}")
+    if not args.no_gif:
+        print(f"animation written to {animate_scene(problem, best, args.outdir / 'pushing_obstacles.gif', [1])}")
+    numbers["sizes"] = rec.sizes()
+    return numbers
+
+
+if __name__ == "__main__":
+    main()

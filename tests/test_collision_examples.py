@@ -1,0 +1,131 @@
+"""Collision-avoidance examples end to end: car parking (spec §6.6, §6.7) and pushing among obstacles (§6.9).
+
+Objectives are asserted at rel 1e-4 against the reference (spec Appendix A's advice for MPCC optima reached
+on another solver path; measured: car one 4.6e-5, car two 1e-9).  Distances are the *true* polytope
+distances (numpy, independent of the blocks) at every collocation point:
+
+* runs under the reference settings end at the δ floor 1e-6 with the relaxation still active (α·ν ≤ 1e-6
+  per pair), so the block's closest points are only approximately the true ones: ≥ ε_ij − 1e-3
+  (measured: 0.01975 for car one);
+* our loop stops at a measured complementarity residual ≤ 1e-8: ≥ ε_ij − 1e-6.
+
+Between collocation points the distance is not constrained (measured 0.0153 inside elements for car one);
+the examples print it, no test asserts it.  Under the reference's compl = 1 (pushing) the summed relaxation
+lets the true distance fall well below ε_ij (xfail, strict, documents it).  Runtime ≈ 2.5 min (2-core
+machine; the pushing default loop alone ≈ 75 s): each case solved once, shared through module fixtures.
+"""
+
+from __future__ import annotations
+
+import pytest
+from car_parking import REFERENCE as CAR_REF
+from car_parking import SCENES
+from car_parking import solve_default as car_default
+from car_parking import solve_reference as car_reference
+from pushing_obstacles import REFERENCE as PUSH_REF
+from pushing_obstacles import PushingObstacles
+from pushing_obstacles import solve_default as push_default
+from pushing_obstacles import solve_reference as push_reference
+
+from pyomo_robocop.transform.collision import check_distances
+
+RELAXED_TOL = 1e-3
+EXACT_TOL = 1e-6
+
+
+def min_distance_at_points(tr, record) -> float:
+    df = check_distances(tr, record, n_inner=0)
+    return float(df.loc[df.kind == "point", "distance"].min())
+
+
+@pytest.fixture(scope="module")
+def car_one_reference(ipopt):
+    return car_reference(SCENES["one"]())
+
+
+@pytest.fixture(scope="module")
+def car_two_reference(ipopt):
+    return car_reference(SCENES["two"]())
+
+
+@pytest.fixture(scope="module")
+def car_one_default(ipopt):
+    return car_default(SCENES["one"](), delta0=0.01)
+
+
+@pytest.fixture(scope="module")
+def pushing_reference(ipopt):
+    return push_reference(PushingObstacles())
+
+
+@pytest.fixture(scope="module")
+def pushing_default(ipopt):
+    return push_default(PushingObstacles())
+
+
+@pytest.mark.parametrize("name", ["one", "two"])
+def test_car_reference_settings_objective_and_distance(name, car_one_reference, car_two_reference):
+    res, tr, record = car_one_reference if name == "one" else car_two_reference
+    assert res.status in ("relaxed", "optimal"), res.message
+    assert res.objective == pytest.approx(CAR_REF[name]["objective"], rel=CAR_REF["objective_rel_tol"])
+    assert res.final_state == pytest.approx(tr.problem.goal, abs=1e-6)
+    assert min_distance_at_points(tr, record) >= record.pairs[0].separation - RELAXED_TOL
+
+
+def test_car_sizes_match_the_reference(car_two_reference):
+    _, tr, record = car_two_reference
+    # spec §4: car with two obstacles → 2 pairs (obstacle–obstacle skipped), +38 algebraic, +16 pairs
+    assert [(p.i, p.j) for p in record.pairs] == [(0, 1), (1, 2)]
+    per_point = record.n_variables // len(record.points)
+    assert per_point == 38 and record.n_complementarity // len(record.points) == 16
+    s = tr.sizes
+    n_ipopt = s.T * 2 * s.n_d + s.n_d + s.T * (s.n_d + s.n_a + per_point + s.n_u)
+    assert n_ipopt == CAR_REF["two"]["n_ipopt"]
+
+
+def test_car_default_loop_reaches_residual_and_keeps_distance(car_one_default):
+    res, tr, record = car_one_default
+    assert res.status == "optimal", res.message
+    assert res.info["residual"] <= 1e-8
+    assert min_distance_at_points(tr, record) >= record.pairs[0].separation - EXACT_TOL
+    # measured here (not a reference value): the exact MPCC point next to the reference's relaxed one
+    assert res.objective == pytest.approx(35.2576002, rel=1e-6)
+
+
+def test_pushing_reference_settings_rows_hold(pushing_reference):
+    res, tr, record = pushing_reference
+    assert res.status in ("relaxed", "optimal"), res.message
+    assert [(p.i, p.j) for p in record.pairs] == [(0, 1), (1, 2)]
+    assert record.n_complementarity // len(record.points) + tr.sizes.n_cc == 18  # spec §6.9: n_cc 2 → 18
+    assert res.final_state[:3] == pytest.approx([0.5, 0.5, 0.0], abs=1e-6)
+    # the separation rows hold on the block's own points ...
+    assert record.distances()["block_distance"].min() >= record.pairs[0].separation - 1e-6
+
+
+@pytest.mark.xfail(
+    reason="compl = 1 sums α·ν over the element's 18 pairs (budget 18·18e-6): single pairs keep products up "
+    "to ~3e-4, so the block's points are not the closest points and the true distance falls to 0.0038 < "
+    "0.02 (measured). The reference's settings do not guarantee the separation; our loop does",
+    strict=True,
+)
+def test_pushing_reference_settings_true_distance(pushing_reference):
+    _, tr, record = pushing_reference
+    assert min_distance_at_points(tr, record) >= record.pairs[0].separation - RELAXED_TOL
+
+
+def test_pushing_default_loop_keeps_distance(pushing_default):
+    res, tr, record = pushing_default
+    assert res.status == "optimal", res.message
+    assert res.info["residual"] <= 1e-8
+    assert min_distance_at_points(tr, record) >= record.pairs[0].separation - EXACT_TOL
+
+
+@pytest.mark.xfail(
+    reason="the outer-sequence replacement of δ-follows-μ ends at J = 4.8146 (rel. diff 3e-2, lower than the "
+    "reference's 4.961292567): another local optimum than the reference's single-run path; the sizes match "
+    "the reference's NLP exactly (5604/3700). Not reproduced with the AMPL executable",
+    strict=True,
+)
+def test_pushing_reference_settings_objective(pushing_reference):
+    res, _, _ = pushing_reference
+    assert res.objective == pytest.approx(PUSH_REF["objective"], rel=PUSH_REF["objective_rel_tol"])
