@@ -1,0 +1,138 @@
+"""Pendulum between two soft walls (spec §6.2), a PyRoboCOP-compatible problem class with complementarity.
+
+Model, SI units (rad, rad/s, N·m, N, m, s):
+
+    x = (θ, ω),  u = (τ),  y = (y0, y1, y2, y3): wall forces y0, y1 ≥ 0 and wall gaps y2, y3 ≥ 0
+    θ̇ = ω
+    I ω̇ = τ - m g l sin θ - b ω + y0/(l m) - y1/(l m),      I = m g l²  (reference quirk)
+    y2 = l sin θ + y0/k1 + d,   y3 = -l sin θ + y1/k2 + d   (penetration = force / stiffness)
+    pairs y0 ⊥ y2, y1 ⊥ y3      (a wall pushes only where the pendulum touches it)
+    L = (θ - π)² + ω² + 0.01 τ²
+
+Walls at l sin θ = ∓d, i.e. θ = π ± 0.2014; start at θ = π - 0.2 (almost touching one wall), at rest;
+T = 150 explicit-Euler elements of 0.05 s, no final condition.
+
+Two solves are run and printed:
+
+* the reference's settings (main_pendulum_softwalls_colloc.py: explicit Euler, ``compl = 2`` penalty
+  h_t·Σ y0 y2 + y1 y3 over δ with ``autodiff = 0``, so the weight 1/δ is live and follows Ipopt's barrier
+  parameter down to 1e-6) — with the executable an outer sequence of warm-started penalty solves,
+  δ ← max(1e-6, min(0.2 δ, δ^1.5)) from 0.1 with ``mu_init`` = δ, Ipopt tol 1e-6 (``rule="barrier"``);
+  its objective is the penalised one Ipopt minimised, as the reference prints it;
+* our default loop: ``scholtes`` per pair, δ from 1 by κ = 0.1, until the measured residual is ≤ 1e-8.
+
+The reference optimum has an artefact (spec §6.2): in the last element a wall force y0 ≈ 2.44 at zero gap
+kicks ω to its bound 10 — explicit Euler never charges the final state.
+
+Run from the repository root: ``python examples/pendulum_softwalls.py``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+BIG = 1e30
+
+# Spec §6.2 / Appendix A (explicit Euler, compl = 2, compladapt = 1, autodiff = 0, tol 1e-6).
+REFERENCE = {"objective": 0.06940948, "final_state": (3.34478, 9.99849), "iterations": 52}
+REFERENCE_OPTIONS = {"tol": 1e-6, "bound_relax_factor": 1e-8}  # the main sets tol only; 1e-8 is Ipopt's default
+
+
+class PendulumSoftWalls:
+    """Pendulum with two stiff-spring walls: 2 states, 4 algebraic variables (2 pairs), 1 control."""
+
+    def __init__(self, T: int = 150, dt: float = 0.05):
+        self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 2, 4, 1, 0, 2
+        self.T = T
+        self.times = dt * np.arange(T + 1)
+        self.k1 = self.k2 = 1e5  # N/m, wall stiffness
+        self.m = 0.1  # kg
+        self.l = 0.5  # m
+        self.b = 0.0  # N·m·s/rad
+        self.g = 9.81  # m/s²
+        self.d = 0.1  # m, wall distance from the upright line
+        self.I = self.m * self.g * self.l**2  # reference quirk: m g l², not m l²
+
+    def get_info(self):
+        return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 14, 3
+
+    def bounds(self, t: int):
+        """(lb, ub) over [θ, ω, θ̇, ω̇, y0, y1, y2, y3, τ]."""
+        lb = np.array([-2 * np.pi, -10, -BIG, -BIG, 0, 0, 0, 0, -10.0])
+        ub = np.array([2 * np.pi, 10, BIG, BIG, BIG, BIG, BIG, BIG, 10.0])
+        return lb, ub
+
+    def initialpoint(self, t: int):
+        return np.array([np.pi - 0.2, 0.0]), np.zeros(2), np.zeros(4), np.array([2.0])
+
+    def initialcondition(self):
+        return np.array([np.pi - 0.2, 0.0])
+
+    def get_complementarity_info(self):
+        """y0 ⊥ y2 and y1 ⊥ y3, all measured from their lower bounds (0)."""
+        return np.array([0, 1]), np.array([0, 0]), np.array([2, 3]), np.array([0, 0])
+
+    def objective(self, t, x, xdot, y, u, params):
+        return (x[0] - np.pi) ** 2 + x[1] ** 2 + 0.01 * u[0] ** 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        """4 residuals: kinematics, dynamics with wall forces, two wall gaps."""
+        lm = self.l * self.m
+        c[0] = xdot[0] - x[1]
+        c[1] = self.I * xdot[1] - (
+            u[0] - self.m * self.g * self.l * np.sin(x[0]) - self.b * x[1] + y[0] / lm - y[1] / lm
+        )
+        c[2] = y[2] - (self.l * np.sin(x[0]) + y[0] / self.k1 + self.d)
+        c[3] = y[3] - (-self.l * np.sin(x[0]) + y[1] / self.k2 + self.d)
+
+
+def solve_reference(options: dict | None = None, **kw):
+    """Reference settings (module docstring); returns the pyomo_robocop Result (``objective`` is the
+    model's own J, ``info["relaxed_objective"]`` J plus the penalty, the value the reference prints)."""
+    import pyomo_robocop as prc
+
+    tr = prc.transcribe(PendulumSoftWalls(), roots="explicit", ncolloc=1)
+    return prc.solve_ocp_mpcc(
+        tr,
+        "penalty",
+        rule="barrier",
+        delta_min=1e-6,
+        stop="delta_floor",
+        polish=False,
+        options={**REFERENCE_OPTIONS, **(options or {})},
+        **kw,
+    )
+
+
+def solve_default(**kw):
+    """Our default loop to a measured residual of 1e-8; returns the Result."""
+    import pyomo_robocop as prc
+
+    tr = prc.transcribe(PendulumSoftWalls(), roots="explicit", ncolloc=1)
+    return prc.solve_ocp_mpcc(tr, "scholtes", **kw)
+
+
+def main(argv: Sequence[str] | None = None):
+    """Solve with the reference's settings and with the default loop; print both; returns both Results."""
+    ref = solve_reference()
+    print("reference settings (penalty h·Σφ/δ, delta following the barrier schedule to 1e-6):")
+    print(ref.summary())
+    penalised = ref.info["relaxed_objective"]
+    rel = abs(penalised / REFERENCE["objective"] - 1)
+    print(
+        f"J + penalty {penalised:.10g} (reference {REFERENCE['objective']:.10g}, relative difference {rel:.1e}); "
+        f"residual {ref.info['residual']:.2e}"
+    )
+    ours = solve_default()
+    print("\ndefault loop (scholtes per pair, delta x0.1 until residual <= 1e-8):")
+    print(ours.summary())
+    cert = ours.info["certificate"]
+    print(f"residual {ours.info['residual']:.2e}, stationarity {cert.stationarity}")
+    print(f"objective difference default - reference-settings: {ours.objective - penalised:+.3e}")
+    return ref, ours
+
+
+if __name__ == "__main__":
+    main()
