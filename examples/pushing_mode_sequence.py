@@ -17,9 +17,8 @@ Two ways to state it, which must agree:
 * :class:`PushingModes` — the physical model only (no parameters); the sequence is given to
   :func:`pyomo_robocop.model.modes.transcribe_modes` as two :class:`Mode` s with their own residuals.
 
-Also here (the complementarity issue's ``examples/pushing_slipping.py`` did not exist when this was
-written): :class:`PushingSlipping`, the §6.8 model with the contact point free to slide (pairs
-``y1 ⊥ y2``, ``y0 ⊥ y3``), for a stick → slip → stick sequence stated by sides (case (a)).
+Also here: the §6.8 model of ``examples/pushing_slipping.py`` (contact point free to slide, pairs
+``y1 ⊥ y2``, ``y0 ⊥ y3``) over a stick → slip → stick sequence stated by sides (case (a)).
 
 Run from the repository root: ``python -m examples.pushing_mode_sequence [--method pyomo.dae]``.
 """
@@ -27,10 +26,15 @@ Run from the repository root: ``python -m examples.pushing_mode_sequence [--meth
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling example modules
+from pushing_slipping import PlanarPusherSlipping as PushingSlipping  # noqa: E402, F401  (case (a) model)
 
 BIG = 1e30  # the reference's "unbounded"
 HL = 0.045  # half side of the square slider, m
@@ -133,55 +137,6 @@ class PushingModeSequenceReference(PushingModes):
             c[i] = -xdot[i] + params[mode] * v[i]
         c[3] = y[0] - (u[1] + MU * u[0])
         c[4] = y[1] - (u[1] - MU * u[0])
-
-
-class PushingSlipping:
-    """Spec §6.8: left-face pushing with the contact point sliding along the face.
-
-    x = (x, y, θ, x3) with x3 the normalised contact position; u = (f_n, f_t);
-    y = (y0, y1, y2, y3) = (f_t + μ f_n, μ f_n - f_t, ṗ⁺, ṗ⁻); pairs y1 ⊥ y2 and y0 ⊥ y3 (from lower bounds).
-    Contact point p = (-hl, hl (x3 + dt (y2 - y3))), dt = 0.1; ẋ3 = y2 - y3.  Horizon 10 s on 100 elements,
-    L = x² + y² + (θ - π)² + x3², final (0, 0, π) with x3 ∈ [-0.5, 0.5].
-    """
-
-    def __init__(self, T: int = 100, horizon: float = 10.0, goal=(0.0, 0.0, np.pi)):
-        self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 4, 4, 2, 0, 2
-        self.T = T
-        self.times = np.linspace(0.0, horizon, T + 1)
-        self.goal = np.asarray(goal, dtype=float)
-        self.dt = 0.1
-
-    def get_info(self):
-        return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
-
-    def bounds(self, t):
-        lb = np.array([-5, -5, -2 * np.pi, -1, -5, -5, -5, -0.5, 0, 0, 0, 0, 0, -1.0])
-        ub = np.array([5, 5, 2 * np.pi, 1, 5, 5, 5, 0.5, BIG, BIG, 0.5, 0.5, 0.5, 1.0])
-        return lb, ub
-
-    def initialpoint(self, t):
-        return np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(2)
-
-    def initialcondition(self):
-        return np.zeros(4)
-
-    def bounds_finaltime(self):
-        return np.append(self.goal, -0.5), np.append(self.goal, 0.5)
-
-    def get_complementarity_info(self):
-        return np.array([1, 0]), np.array([0, 0]), np.array([2, 3]), np.array([0, 0])
-
-    def objective(self, t, x, xdot, y, u, params):
-        return (x[0] - self.goal[0]) ** 2 + (x[1] - self.goal[1]) ** 2 + (x[2] - self.goal[2]) ** 2 + x[3] ** 2
-
-    def constraint(self, c, t, x, xdot, y, u, params):
-        p_y = HL * (x[3] + self.dt * (y[2] - y[3]))
-        v = slider_velocity(x, u, -HL, p_y)
-        for i in range(3):
-            c[i] = -xdot[i] + v[i]
-        c[3] = -xdot[3] + (y[2] - y[3])
-        c[4] = y[0] - (u[1] + MU * u[0])
-        c[5] = y[1] - (MU * u[0] - u[1])
 
 
 # the sides of the two pairs (y1 ⊥ y2, y0 ⊥ y3) that sit at their bound in each contact mode
