@@ -444,17 +444,20 @@ def compare(
     symbolic: str = "SX",
     rows: str = "grouped",
     executable: Any = None,
+    our_options: dict[str, Any] | None = None,
 ) -> Comparison:
     """Solve ``factory()`` ``warmup + repeats`` times with each tool, interleaved; returns a :class:`Comparison`.
 
     ``options``: the Ipopt options both tools get (``linear_solver`` defaults to mumps); ``symbolic``,
     ``rows``: see :func:`build_casadi`; ``executable``: the ipopt executable for our route (default: the one
-    :func:`pyomo_robocop.find_ipopt` picks).
+    :func:`pyomo_robocop.find_ipopt` picks); ``our_options``: added for our route only (an executable-specific
+    workaround, e.g. the acrobot's MUMPS ordering on Ipopt 3.14).
     """
     options = {"linear_solver": "mumps", **options}
+    ours = {**options, **(our_options or {})}
     runs = []
     for _ in range(warmup + repeats):
-        runs.append(run_robocop(factory, options, executable))
+        runs.append(run_robocop(factory, ours, executable))
         runs.append(run_casadi(factory, residual, running_cost, options, symbolic=symbolic, rows=rows))
     sizes = {TOOLS[0]: nl_sizes(factory), TOOLS[1]: casadi_sizes(factory, residual, running_cost)}
     return Comparison(system, runs, warmup, sizes)

@@ -101,9 +101,20 @@ class Acrobot:
         c[3] = xdot[3] - (-M12 * r1 + M11 * r2) / det
 
 
+def ordering_options(ipopt) -> dict:
+    """Extra Ipopt options for this example on ``ipopt`` (an ``IpoptExecutable`` from ``find_ipopt()``).
+
+    Measured on Debian 13's Ipopt 3.14.17 (MUMPS 5.7): the iterates equal 3.11.9's up to the restoration phase
+    at iteration 149, where MUMPS's automatic ordering leads to another local optimum (J = 101.12); its QAMD
+    ordering (``mumps_pivot_order`` 6) keeps the reference's (J = 62.5233).  3.11's driver has no such option.
+    """
+    return {"mumps_pivot_order": 6} if ipopt.version >= (3, 14) else {}
+
+
 def main(argv: Sequence[str] | None = None):
     """Solve the swing-up, print a summary, write a plot; returns the pyomo_robocop Result."""
     # imported here so the problem class above stays usable without the solver package
+    from pyomo_robocop import find_ipopt
     from pyomo_robocop.cli import run_example
 
     return run_example(
@@ -112,7 +123,7 @@ def main(argv: Sequence[str] | None = None):
         __doc__.splitlines()[0],
         REFERENCE,
         ncolloc=1,
-        options={"tol": 1e-6, "mu_strategy": "monotone", "max_iter": 1000},
+        options={"tol": 1e-6, "mu_strategy": "monotone", "max_iter": 1000, **ordering_options(find_ipopt())},
         plot_dir=Path(__file__).parent / "output",
         argv=argv,
     )

@@ -10,7 +10,7 @@ the reference's own tests assert, at rel 1e-6 plus abs 1e-9 (the size of the ref
 import numpy as np
 import pytest
 from acrobot import REFERENCE as ACROBOT_REF
-from acrobot import Acrobot
+from acrobot import Acrobot, ordering_options
 from cartpole import REFERENCE as CARTPOLE_REF
 from cartpole import CartPole
 from pendulum import REFERENCE as PENDULUM_REF
@@ -40,11 +40,8 @@ def test_pendulum_reference(ipopt, roots, ncolloc):
     ids=["cartpole", "acrobot", "quadrotor"],
 )
 def test_fixed_endpoint_examples(ipopt, problem, ref, roots, ncolloc, options):
-    if problem is Acrobot and ipopt.version >= (3, 14):
-        # measured on Debian 13's 3.14.17: identical iterates to 3.11 up to the restoration phase at iteration
-        # 149, where MUMPS 5.7's default ordering leads to another local optimum (J = 101.12); the QAMD
-        # ordering stays in the reference's basin. 3.11's AMPL driver rejects the option: 3.14 only.
-        options = {**options, "mumps_pivot_order": 6}
+    if problem is Acrobot:
+        options = {**options, **ordering_options(ipopt)}  # Ipopt 3.14's MUMPS ordering: see its docstring
     res = prc.solve(prc.transcribe(problem(), roots=roots, ncolloc=ncolloc), {"tol": 1e-6, **options})
     assert res.status == "optimal", res.message
     assert res.objective == pytest.approx(ref["objective"], rel=1e-4)
