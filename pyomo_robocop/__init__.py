@@ -9,6 +9,7 @@ Typical use::
 """
 
 import pyomo_robocop.transform  # noqa: F401  (registers the robocop.* transformations)
+from pyomo_robocop.learned import DenseNetwork, GaussianProcess
 from pyomo_robocop.model import Mode, ModeError, ModeTranscription, Transcription, transcribe, transcribe_modes
 from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
@@ -24,6 +25,8 @@ from pyomo_robocop.solve import (
 )
 
 __all__ = [
+    "DenseNetwork",
+    "GaussianProcess",
     "IpoptNotFoundError",
     "Mode",
     "ModeError",

@@ -1,0 +1,356 @@
+"""Belt-drive unit assembly (spec §6.13, §6.14): an elastic belt loop, two key points, two pulleys.
+
+The belt is modelled by two key points; SI units (m, m/s, N, s), gravity 10 m/s² (the reference's value):
+
+Subtask 1 (:class:`BeltDriveSubtask1`) — stretch the belt over the first pulley.  Key point 1 (p1, mass m1)
+is held by the robot (force u ∈ R³), key point 2 (p2, mass m2) hangs in the loop and must hook under the
+pulley's bottom point p_b:
+
+    x = (p1, p2, v1, v2) ∈ R¹²,  u ∈ R³,  y = (y0 … y4)
+    ṗ = v,  m1 v̇1 = u - F - D - 10 m1 e_z,  m2 v̇2 = F + D - y1 e_z - 10 m2 e_z
+    F = y0 (p1 - p2)/‖p1 - p2‖ (belt tension y0),  D = c (v1 - v2)
+    y2 = y0/k + l0 - ‖p1 - p2‖ ≥ 0     slack of the elastic law;          y0 ⊥ y2 (tension only when taut)
+    y3 = sqrt(‖p2 - p_b‖² + ε²) ≥ ε    distance of p2 from the pulley;    y1 ⊥ y3 - ε (normal force y1 only
+                                                                            at the pulley bottom)
+    y4 = ellipsoid distance of p2 from an obstacle (≥ 0)
+    L = 1000 ‖p - p*‖² + 10 ‖v‖² + 1e-5 ‖u - u*‖²,   T = 200 elements of 0.03 s
+
+Subtask 2 (:class:`BeltDriveSubtask2`) — with p2 hooked (it no longer moves), carry p1 around to the second
+pulley while rotating the gripper (three angles, angular accelerations as controls); the belt tension
+y0 ⊥ y1 = y0/k + l0 - ‖p1 - c_p‖ about the first pulley's centre c_p, y0 ≥ y0*/2 keeps it taut;
+T = 50 elements of 0.02 s.
+
+Reference settings: Radau K = 1, PyRoboCOP's ``compl = 2`` (objective + h_t Σ G·H / δ, δ = 1e-4 fixed,
+i.e. our ``penalty`` relaxation in one solve), ``mu_strategy monotone``, ``tol 1e-5``; subtask 2 with
+``hessian_approximation limited-memory`` and ``max_iter 3000``.  The reported objectives include the penalty
+(what Ipopt minimised, as the reference prints).
+
+Subtask 2 starts from subtask 1's final positions — handed over in memory (``--chain``, default in
+:func:`main`) or read from an explicit ``.npz`` written by subtask 1 (``--start PATH``).  The reference main
+meant to do the same but looked for its file relative to the working directory, did not find it and used
+the fallback start (0.55, 0.23, 0.5325, 0.55, 0.23, 0.34) = subtask 1's *target*; its J = 107.1898294 is
+for that start, which ``--start target`` reproduces.
+
+Run from anywhere: ``python examples/belt_drive.py [--subtask 1|2|both] [--start chain|target|PATH]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+BIG = 1e30
+OUTPUT = Path(__file__).resolve().parent / "output"
+
+REFERENCE = {
+    1: {"objective": 86.82027569, "iterations": 38, "final_p1": (0.55, 0.1901, 0.5097), "n": 8812, "m": 7800},
+    2: {
+        "objective": 107.1898294,
+        "iterations": 2117,
+        "final_p1": (0.38997, 0.23000, 0.35028),
+        "n": 3168,
+        "m": 2800,
+    },
+}
+OPTIONS = {
+    1: {"mu_strategy": "monotone", "tol": 1e-5},
+    2: {"mu_strategy": "monotone", "tol": 1e-5, "max_iter": 3000, "hessian_approximation": "limited-memory"},
+}
+# the reference's subtask-2 fallback start: subtask 1's target positions
+TARGET_START = (0.55, 0.23, 0.5325, 0.55, 0.23, 0.34)
+
+K_LOOP = 63.34  # N/m, belt stiffness
+C_LOOP = 4.613  # N s/m, belt damping
+MASS = 0.042  # kg, each key point
+GRAVITY = 10.0  # m/s², as hard-coded in the reference
+LENGTH = 0.1418  # m, rest length of the loop between the key points
+
+
+def _norm(v):
+    return np.sqrt(sum(vi**2 for vi in v))
+
+
+class BeltDriveSubtask1:
+    """Hook the lower key point under the first pulley: 12 states, 5 algebraic (2 pairs), 3 controls."""
+
+    def __init__(self, T: int = 200, dt: float = 0.03):
+        self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 12, 5, 3, 0, 2
+        self.T = T
+        self.times = dt * np.arange(T + 1)
+        self.k, self.c, self.m1, self.m2 = K_LOOP, C_LOOP, MASS, MASS
+        self.length = LENGTH
+        self.bottom = np.array([0.55, 0.23, 0.34])  # pulley bottom point
+        self.eps = 1e-8
+        self.start = np.array([0.55, 0.0, 0.4825, 0.55, 0.0, 0.34])
+        self.target = np.array(TARGET_START)
+        self.u_target = np.array([0.0, 0.0, (self.target[2] - self.target[5] - self.length) * self.k])
+
+    def get_info(self):
+        return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
+
+    def bounds(self, t: int):
+        """[p (6), v (6), xdot (12), y (5), u (3)]."""
+        lb = np.r_[
+            np.full(6, -0.7), np.full(6, -0.12), np.full(12, -BIG), [0, 0, 0, self.eps, 0], np.full(3, -20.0)
+        ]
+        ub = np.r_[np.full(6, 0.7), np.full(6, 0.12), np.full(12, BIG), np.full(5, BIG), np.full(3, 20.0)]
+        return lb, ub
+
+    def initialpoint(self, t: int):
+        x = np.r_[0.55, 0.23, 0.4825, 0.55, 0.23, 0.34, np.zeros(6)]
+        return x, np.zeros(12), np.zeros(5), np.zeros(3)
+
+    def initialcondition(self):
+        return np.r_[self.start, np.zeros(6)]
+
+    def get_complementarity_info(self):
+        """y0 ⊥ y2 and y1 ⊥ y3, both measured from their lower bounds."""
+        return np.array([0, 1]), np.array([0, 0]), np.array([2, 3]), np.array([0, 0])
+
+    def objective(self, t, x, xdot, y, u, params):
+        pos = sum((x[i] - self.target[i]) ** 2 for i in range(6))
+        vel = sum(x[i] ** 2 for i in range(6, 12))
+        eff = sum((u[i] - self.u_target[i]) ** 2 for i in range(3))
+        return 1000 * pos + 10 * vel + 1e-5 * eff
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        """15 residuals: kinematics (6), key-point dynamics (6), elastic slack, pulley distance, obstacle."""
+        p1, p2, v1, v2 = x[0:3], x[3:6], x[6:9], x[9:12]
+        dist = _norm(p1 - p2)
+        F = [y[0] * (p1[i] - p2[i]) / dist for i in range(3)]
+        D = [self.c * (v1[i] - v2[i]) for i in range(3)]
+        for i in range(3):
+            c[i] = xdot[i] - v1[i]
+            c[3 + i] = xdot[3 + i] - v2[i]
+            c[6 + i] = xdot[6 + i] - ((u[i] - F[i] - D[i]) / self.m1 - (GRAVITY if i == 2 else 0.0))
+            c[9 + i] = xdot[9 + i] - ((F[i] + D[i]) / self.m2 - ((y[1] / self.m2 + GRAVITY) if i == 2 else 0.0))
+        c[12] = y[2] - (y[0] / self.k + self.length - dist)
+        c[13] = y[3] - np.sqrt(sum((p2[i] - self.bottom[i]) ** 2 for i in range(3)) + self.eps**2)
+        c[14] = y[4] - (
+            (p2[0] - 0.55) ** 2 / 20**2 + (p2[1] - 0.21) ** 2 / 2**2 + (p2[2] - 0.37) ** 2 / 8**2 - 1e-4
+        )
+
+
+class BeltDriveSubtask2:
+    """Carry the upper key point to the second pulley: 18 states, 3 algebraic (1 pair), 6 controls.
+
+    ``start``: the six initial key-point coordinates (p1, p2), e.g. subtask 1's final state.
+    """
+
+    def __init__(self, start: Sequence[float] = TARGET_START, T: int = 50, dt: float = 0.02):
+        self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 18, 3, 6, 0, 1
+        self.T = T
+        self.times = dt * np.arange(T + 1)
+        self.k, self.c, self.m1 = K_LOOP, C_LOOP, MASS
+        self.length = LENGTH - 0.03  # the part of the loop already wrapped on the first pulley
+        self.centre = np.array([0.55, 0.23, 0.37])  # first pulley's centre c_p
+        second = np.array([0.42, 0.23, 0.37])  # second pulley's centre (scenario 1)
+        self.ellipse_centre = second - np.array([1.0, 0.0, 0.0])
+        self.start = np.asarray(start, dtype=float).reshape(6)
+        self.target = np.array([0.39, 0.23, 0.35, 0.55, 0.23, 0.3])
+        self.angle_target = np.array([0.0, -math.pi / 2, 3 * math.pi / 8])
+        self.y0_target = (float(np.linalg.norm(self.target[:3] - self.centre)) - self.length) * self.k
+
+    def get_info(self):
+        return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
+
+    def bounds(self, t: int):
+        """[p (6), v (6), angles (3), rates (3), xdot (18), y (3), u (6)]."""
+        lb = np.r_[
+            np.full(6, -0.7), np.full(6, -0.27), np.full(6, -10.0), np.full(18, -BIG), [self.y0_target / 2, 0, 0]
+        ]
+        ub = np.r_[np.full(6, 0.7), np.full(6, 0.27), np.full(6, 10.0), np.full(18, BIG), np.full(3, BIG)]
+        return np.r_[lb, [-10, -10, -10, 0, -10, -200]], np.r_[ub, [10, 10, 10, 0, 10, 200]]
+
+    def initialpoint(self, t: int):
+        """Target positions and angles, zero rates; the tension starts at its target y0* (the spec leaves
+        the y guess open: with y = 0 Ipopt's L-BFGS run ends in a restoration failure after 1482 iterations,
+        with y0 = y0* it takes 2104 iterations to J = 107.18982, the reference's 2117 to 107.18983)."""
+        x = np.r_[self.target, np.zeros(6), self.angle_target, np.zeros(3)]
+        return x, np.zeros(18), np.array([self.y0_target, 0.0, 0.0]), np.zeros(6)
+
+    def initialcondition(self):
+        return np.r_[self.start, np.zeros(12)]
+
+    def get_complementarity_info(self):
+        """y0 ⊥ y1 (tension only when the belt is taut), y0 measured from its lower bound y0*/2."""
+        return np.array([0]), np.array([0]), np.array([1]), np.array([0])
+
+    def objective(self, t, x, xdot, y, u, params):
+        pos = sum((x[i] - self.target[i]) ** 2 for i in range(3))
+        vel = sum(x[i] ** 2 for i in range(6, 9))
+        eff = sum(u[i] ** 2 for i in range(6))
+        ang = sum((x[12 + i] - self.angle_target[i]) ** 2 for i in range(3))
+        rate = sum(x[15 + i] ** 2 for i in range(3))
+        return (
+            1000 * pos
+            + vel
+            + 1e-5 * eff
+            + 100 * ang
+            + rate
+            + 100 * (y[0] - self.y0_target) ** 2
+            + 1e4 * (x[1] - self.target[1]) ** 2
+        )
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        """20 residuals: kinematics (6), dynamics (6), angles (6), elastic slack, ellipsoid."""
+        p1, v1 = x[0:3], x[6:9]
+        rel = [p1[i] - self.centre[i] for i in range(3)]
+        dist = _norm(rel)
+        for i in range(3):
+            c[i] = xdot[i] - x[6 + i]
+            c[3 + i] = xdot[3 + i] - x[9 + i]
+            F = y[0] * rel[i] / dist
+            c[6 + i] = xdot[6 + i] - ((u[i] - F - self.c * v1[i]) / self.m1 - (GRAVITY if i == 2 else 0.0))
+            c[9 + i] = xdot[9 + i]  # the hooked key point does not move
+            c[12 + i] = xdot[12 + i] - x[15 + i]
+            c[15 + i] = xdot[15 + i] - u[3 + i]
+        c[18] = y[1] - (y[0] / self.k + self.length - dist)
+        e = self.ellipse_centre
+        c[19] = y[2] - ((p1[0] - e[0]) ** 2 / 4 + (p1[1] - e[1]) ** 2 + (p1[2] - e[2]) ** 2 / 4 - 1e-4)
+
+
+def solve_subtask(problem, subtask: int, options: dict | None = None, **kw):
+    """One penalty solve with δ = 1e-4 fixed (PyRoboCOP compl = 2, compladapt = 0); returns the Result.
+
+    ``Result.objective`` is J without the penalty, ``info["relaxed_objective"]`` J + penalty (the reference's
+    number); ``info["residual"]`` the complementarity residual reached.
+    """
+    import pyomo_robocop as prc
+
+    tr = prc.transcribe(problem, roots="radau", ncolloc=1)
+    return prc.solve_ocp_mpcc(
+        tr,
+        "penalty",
+        delta0=1e-4,
+        delta_min=1e-4,
+        stop="delta_floor",
+        polish=False,
+        tol=1e-6,
+        options={"bound_relax_factor": 1e-8, **OPTIONS[subtask], **(options or {})},  # Ipopt's default relax
+        **kw,
+    )
+
+
+def key_points(res) -> np.ndarray:
+    """(n_points, 6) key-point positions (p1, p2) along a solution, in time order."""
+    return res.states[[f"x{i}" for i in range(6)]].to_numpy(dtype=float)
+
+
+def save_start(res, path: str | Path) -> Path:
+    """Write subtask 1's final key-point positions (and its trajectory) to ``path`` (.npz)."""
+    path = Path(path)
+    np.savez(path, final=key_points(res)[-1], positions=key_points(res), times=res.states.index.to_numpy())
+    return path
+
+
+def load_start(path: str | Path) -> np.ndarray:
+    """Subtask 2's start (6 key-point coordinates) from a file written by :func:`save_start`."""
+    with np.load(Path(path)) as f:
+        return np.asarray(f["final"], dtype=float)
+
+
+def plot_3d(parts: list[tuple[str, np.ndarray]], path: str | Path | None = None):
+    """3-D plot of both key points along each trajectory part ((label, positions (n, 6)) pairs); the grey
+    lines join the two key points every few samples; start green, end red (like the paper's figure)."""
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    colours = {"K1": ("tab:orange", "navajowhite"), "K2": ("tab:blue", "lightsteelblue")}
+    for j, (label, P) in enumerate(parts):
+        for name, sl in (("K1", slice(0, 3)), ("K2", slice(3, 6))):
+            col = colours[name][j % 2]
+            ax.plot(*P[:, sl].T, "o", ms=2.5, color=col, label=f"{name} {label}")
+        step = max(1, len(P) // 12)
+        for row in P[::step]:
+            ax.plot(*np.c_[row[0:3], row[3:6]], color="grey", lw=0.6)
+        ax.scatter(*P[0, 0:3], color="green", s=30)
+        ax.scatter(*P[0, 3:6], color="green", s=30)
+        ax.scatter(*P[-1, 0:3], color="red", s=30)
+        ax.scatter(*P[-1, 3:6], color="red", s=30)
+    ax.scatter(0.55, 0.23, 0.37, marker="x", color="k", s=40, label="pulley 1 centre")
+    ax.scatter(0.42, 0.23, 0.37, marker="+", color="k", s=60, label="pulley 2 centre")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("belt-drive unit: key points K1 (held) and K2 (lower), subtasks 1 and 2")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=130)
+    return fig
+
+
+def report(subtask: int, res) -> str:
+    ref = REFERENCE[subtask]
+    J = res.info["relaxed_objective"]
+    rel = abs(J / ref["objective"] - 1) if J is not None else math.nan
+    p1 = key_points(res)[-1, :3]
+    return (
+        f"subtask {subtask}: {res.status}, J + penalty = {J:.10g} (reference {ref['objective']:.10g}, rel. "
+        f"difference {rel:.1e}); J without penalty {res.objective:.10g}; Ipopt iterations {res.iterations} "
+        f"(reference {ref['iterations']}); complementarity residual {res.info['residual']:.1e}; final p1 = "
+        f"{np.array2string(p1, precision=5)} (reference {ref['final_p1']}); "
+        f"solve {res.timing.get('solve_total', math.nan):.1f} s"
+    )
+
+
+def main(argv: Sequence[str] | None = None):
+    """Solve the subtasks, print the comparison, write the 3-D plot; returns {subtask: Result}."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--subtask", choices=("1", "2", "both"), default="both")
+    parser.add_argument(
+        "--start",
+        default="chain",
+        help="subtask 2's start: 'chain' (subtask 1's result, in memory), 'target' (the reference's fallback), "
+        "or a path to an .npz written by --save",
+    )
+    parser.add_argument(
+        "--exact-hessian",
+        action="store_true",
+        help="subtask 2 with the exact Hessian (88 iterations, a few seconds) instead of the reference's L-BFGS",
+    )
+    parser.add_argument("--save", type=Path, default=None, help="write subtask 1's final state to this .npz")
+    parser.add_argument("--plot", type=Path, default=OUTPUT / "belt_drive.png")
+    args = parser.parse_args(argv)
+
+    out, parts = {}, []
+    if args.subtask in ("1", "both"):
+        out[1] = solve_subtask(BeltDriveSubtask1(), 1)
+        print(report(1, out[1]))
+        parts.append(("subtask 1", key_points(out[1])))
+        if args.save:
+            print(f"subtask 1 final state written to {save_start(out[1], args.save)}")
+    if args.subtask in ("2", "both"):
+        if args.start == "target":
+            start = np.array(TARGET_START)
+        elif args.start == "chain":
+            if 1 not in out:
+                parser.error("--start chain needs subtask 1 in the same run (--subtask both), or give a path")
+            start = key_points(out[1])[-1]
+        else:
+            start = load_start(args.start)
+        print(f"subtask 2 starts at p = {np.array2string(start, precision=5)}")
+        extra = {"hessian_approximation": "exact"} if args.exact_hessian else None
+        out[2] = solve_subtask(BeltDriveSubtask2(start), 2, extra)
+        print(report(2, out[2]))
+        if args.start != "target":
+            print("  (the reference J is for the fallback start 'target'; a chained start is a different problem)")
+        parts.append(("subtask 2", key_points(out[2])))
+    args.plot.parent.mkdir(parents=True, exist_ok=True)
+    plot_3d(parts, args.plot)
+    print(f"3-D plot written to {args.plot}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
