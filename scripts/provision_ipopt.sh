@@ -7,18 +7,33 @@
 # Policy, in order:
 #   1. $ROBOCOP_IPOPT, a working VENV/bin/ipopt, or an ipopt on PATH (outside
 #      VENV/bin) is used as it is: report it and stop.
-#   2. Debian 12 (bookworm): compile only Ipopt's AMPL driver from Debian's
-#      coinor-ipopt 3.11.9 source against the system's coinor-libipopt-dev.
-#      Debian 12's libipopt uses sequential MUMPS, so a solver process starts
-#      in a few ms (a trajectory optimisation may start it many times).
-#   3. Debian 13 (trixie): its coinor-ipopt 3.14 uses parallel MUMPS, whose
-#      OpenMPI initialisation costs ~180 ms per process.  So build the same
-#      fast 3.11.9 driver against Debian 12's libipopt, fetched as .debs with a
-#      private apt configuration and unpacked into a private prefix; only the
-#      libraries trixie lacks are taken from bookworm.  If that fails, install
-#      trixie's coinor-ipopt and link /usr/bin/ipopt.
+#   2. With ROBOCOP_IPOPT_RECIPE=full, on Debian 12 (bookworm) or 13
+#      (trixie): build Ipopt 3.11.9 whole from
+#      Debian's coinor-ipopt source (bookworm), static, against a sequential
+#      MUMPS built from Debian's mumps source (trixie, 5.7.x), and link the
+#      AMPL driver statically against both.  Sequential MUMPS: a solver
+#      process starts in a few ms (a trajectory optimisation may start it many
+#      times).  MUMPS 5.7 rather than bookworm's 5.5.1: on the same .nl files
+#      Ipopt's own CPU time is 2.2-4.4x lower (5.5.1 factorises these banded
+#      KKT systems as many tiny fronts; benchmarks/perf_summary.py measures
+#      it).  Costs ~5 min of compiling once.  Opt-in for now: the rounding
+#      differs from MUMPS 5.5.1's, and a nonconvex δ loop (pushing with
+#      slipping) then ends in another local optimum than the tests pin.
+#   3. Otherwise (or if recipe 2 fails), on bookworm:
+#      compile only Ipopt's AMPL driver from the same source against the
+#      system's coinor-libipopt-dev (MUMPS 5.5.1).  On trixie: its
+#      coinor-ipopt 3.14 uses parallel MUMPS, whose OpenMPI initialisation
+#      costs ~180 ms per process, so build the same driver against Debian
+#      12's libipopt, fetched as .debs with a private apt configuration and
+#      unpacked into a private prefix; only the libraries trixie lacks are
+#      taken from bookworm.  If that fails, install trixie's coinor-ipopt and
+#      link /usr/bin/ipopt.
 #   4. Elsewhere: apt-get install coinor-ipopt where apt exists, else fail
 #      with instructions.
+#
+# With ROBOCOP_IPOPT_RECIPE=full, a VENV/bin/ipopt of recipe 3 (linked to
+# MUMPS 5.5) is rebuilt by recipe 2 unless recipe 2 has failed on this
+# machine before (REPO/.local/ipopt/full-recipe-failed; delete it to retry).
 #
 # Downloads and build artefacts live in REPO/.local/ipopt/ (git-ignored).
 set -euo pipefail
@@ -43,6 +58,12 @@ AMPL_DRIVER_SRC=$SRC/Ipopt/src/Apps/AmplSolver
 BUILD=$WORK/build
 APTDIR=$WORK/apt             # private apt config/state for bookworm
 PREFIX=$WORK/bookworm-root   # bookworm .debs unpacked here (trixie only)
+MUMPS_SRC=$WORK/src/mumps    # upstream MUMPS tarball from Debian's mumps source (trixie)
+FULL=$WORK/full              # recipe 2: MUMPS and Ipopt build trees
+# What $BUILD/ipopt was made by ("full": recipe 2, "driver": recipe 3), and
+# the mark that recipe 2 failed on this machine (then recipe 3 is kept).
+RECIPE_STAMP=$BUILD/recipe
+FULL_FAILED=$WORK/full-recipe-failed
 
 # Print the "Ipopt X.Y.Z ..." line of executable $1, or fail.  3.11 knows
 # only -v; 3.14 knows -v and --version.
@@ -104,10 +125,11 @@ private_apt() {
         -o APT::Sandbox::User=root "$@"
 }
 
-# Set up the private sources: bookworm main with the line types "$@" (deb,
-# deb-src), checked against Debian's archive keyring (which holds bookworm's
-# keys on trixie too); with --with-system, also copies of the system's own
-# sources, so that apt can prefer the system's packages.  Then fetch the lists.
+# Set up the private sources: main with the line types "$@" (deb, deb-src;
+# KIND:RELEASE for a release other than bookworm), checked against Debian's
+# archive keyring (which holds bookworm's and trixie's keys on either); with
+# --with-system, also copies of the system's own sources, so that apt can
+# prefer the system's packages.  Then fetch the lists.
 setup_private_apt() {
     local kind parts=$APTDIR/sources.list.d with_system=
     rm -rf "$parts"
@@ -120,7 +142,8 @@ setup_private_apt() {
             -exec cp -t "$parts" {} +
     fi
     for kind in "$@"; do
-        echo "$kind [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://deb.debian.org/debian bookworm main"
+        [[ $kind == *:* ]] || kind+=:bookworm
+        echo "${kind%%:*} [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://deb.debian.org/debian ${kind#*:} main"
     done >"$parts/robocop-bookworm.list"
     log "fetching private package lists (bookworm $*$with_system)"
     private_apt -qq update
@@ -140,9 +163,13 @@ fetch_source() {
 }
 
 # Compile the AMPL driver (ampl_ipopt.cpp + AmplTNLP.cpp) into $BUILD/ipopt.
-# $1: directory with the installed Ipopt 3.11 headers; the rest: extra linker
-# flags.  The source-tree headers come after $1, so the installed headers,
-# which match the library, win wherever both exist.
+# $1: directory with the installed Ipopt 3.11 headers (or, for recipe 2, the
+# build tree's config headers); the rest: extra linker flags.  The
+# source-tree headers come after $1, so the installed headers, which match
+# the library, win wherever both exist.  DRIVER_CPPFLAGS and DRIVER_LIBIPOPT
+# (default -lipopt) adapt it to recipe 2's static library.
+DRIVER_CPPFLAGS=()
+DRIVER_LIBIPOPT=(-lipopt)
 compile_driver() {
     local coin_inc=$1 ipopt_src=$SRC/Ipopt/src
     shift
@@ -159,17 +186,116 @@ compile_driver() {
 #define COIN_IPOPT_VERBOSITY 0
 EOF
     log "compiling the AMPL driver"
-    g++ -O2 -include "$BUILD/robocop_ipopt_config.h" \
+    g++ -O2 "${DRIVER_CPPFLAGS[@]}" -include "$BUILD/robocop_ipopt_config.h" \
         -I"$coin_inc" -I"$ipopt_src/Common" -I"$ipopt_src/LinAlg" \
         -I"$ipopt_src/LinAlg/TMatrices" -I/usr/include/ampl-netlib-solvers \
         "$AMPL_DRIVER_SRC/ampl_ipopt.cpp" "$AMPL_DRIVER_SRC/AmplTNLP.cpp" \
-        -o "$BUILD/ipopt.new" "$@" -lipopt -lamplsolver -ldl
+        -o "$BUILD/ipopt.new" "${DRIVER_LIBIPOPT[@]}" "$@" -lamplsolver -ldl
     if ldd "$BUILD/ipopt.new" | grep 'not found'; then
         echo "[ipopt] the driver has unresolved libraries" >&2
         return 1
     fi
     ipopt_version "$BUILD/ipopt.new" >/dev/null
     mv "$BUILD/ipopt.new" "$BUILD/ipopt"
+}
+
+# Download trixie's mumps source and unpack its upstream tarball into
+# $MUMPS_SRC/MUMPS_x.y.z.  Only the upstream tarball is used (Debian's patches
+# make its shared libraries and MPI variants); apt checks it against the
+# signed Sources index, and so does sha256sum here in case apt stops at a
+# later file of the source package.  Needs the private deb-src:trixie list.
+fetch_mumps_source() {
+    local name hash
+    log "downloading mumps source from trixie"
+    rm -rf "$MUMPS_SRC"
+    mkdir -p "$MUMPS_SRC"
+    read -r name hash < <(private_apt --print-uris source mumps/trixie |
+        awk '$2 ~ /\.orig\.tar\.gz$/ {print $2, $4}')
+    [[ -n ${name:-} && $hash == SHA256:* ]] || { echo "[ipopt] no mumps source in trixie" >&2; return 1; }
+    (cd "$MUMPS_SRC" && private_apt -qq source --download-only mumps/trixie >/dev/null 2>&1) || true
+    echo "${hash#SHA256:}  $MUMPS_SRC/$name" | sha256sum -c --quiet -
+    tar -xzf "$MUMPS_SRC/$name" -C "$MUMPS_SRC"
+}
+
+# Build MUMPS's sequential double-precision static libraries (with its fake
+# MPI library libmpiseq and the PORD ordering; Ipopt's default ordering
+# choice then picks AMF as with Debian's build) in the unpacked tree, whose
+# path is set in MUMPS_DIR.
+build_mumps() {
+    MUMPS_DIR=$(find "$MUMPS_SRC" -mindepth 1 -maxdepth 1 -type d -name 'MUMPS_*' | head -1)
+    [[ -n $MUMPS_DIR ]] || return 1
+    cat >"$MUMPS_DIR/Makefile.inc" <<'EOF'
+# written by pyomo_robocop's scripts/provision_ipopt.sh: sequential, static, -fPIC
+# MUMPS appends file names directly to OUTC, OUTF and AR: keep their trailing space
+LPORDDIR = $(topdir)/PORD/lib/
+IPORD = -I$(topdir)/PORD/include/
+LPORD = -L$(LPORDDIR) -lpord$(PLAT)
+ORDERINGSF = -Dpord
+ORDERINGSC = $(ORDERINGSF)
+LORDERINGS = $(LPORD)
+IORDERINGSF =
+IORDERINGSC = $(IPORD)
+PLAT =
+LIBEXT = .a
+LIBEXT_SHARED = .so
+OUTC = -o $(no_space)
+OUTF = -o $(no_space)
+RM = /bin/rm -f
+CC = gcc
+FC = gfortran
+FL = gfortran
+AR = ar vr $(no_space)
+RANLIB = ranlib
+LAPACK = -l:liblapack.so.3
+LIBBLAS = -l:libblas.so.3
+SCALAP =
+INCPAR =
+LIBPAR =
+INCSEQ = -I$(topdir)/libseq
+LIBSEQ = $(LAPACK) -L$(topdir)/libseq -lmpiseq$(PLAT)
+LIBOTHERS = -lpthread
+CDEFS = -DAdd_
+OPTF = -O2 -fPIC -fallow-argument-mismatch
+OPTL = -O2
+OPTC = -O2 -fPIC
+INCS = $(INCSEQ)
+LIBS = $(LIBSEQ)
+LIBSEQNEEDED = libseqneeded
+EOF
+    log "compiling MUMPS ($(basename "$MUMPS_DIR"), sequential; ~2 min)"
+    make -C "$MUMPS_DIR" prerequisites >"$FULL/mumps-build.log" 2>&1
+    make -C "$MUMPS_DIR/src" -j"$(nproc)" d >>"$FULL/mumps-build.log" 2>&1
+}
+
+# Recipe 2: MUMPS from trixie's source, Ipopt 3.11.9 (library and AMPL
+# driver) from bookworm's coinor-ipopt source, all static except the
+# system's BLAS/LAPACK, gfortran and ASL runtime libraries.
+build_full() {
+    local ipopt_build=$FULL/ipopt-build
+    apt_install g++ gfortran make dpkg-dev libamplsolver-dev libblas3 liblapack3
+    setup_private_apt deb-src deb-src:trixie
+    if [[ ! -f $AMPL_DRIVER_SRC/ampl_ipopt.cpp ]]; then fetch_source; fi
+    rm -rf "$FULL"
+    mkdir -p "$ipopt_build"
+    fetch_mumps_source
+    build_mumps
+    log "configuring Ipopt 3.11.9 (static) against $(basename "$MUMPS_DIR")"
+    # --with-*-lib: configure makes no link test for a static library; the
+    # driver's link below resolves them
+    (cd "$ipopt_build" && "$SRC/configure" --disable-shared --enable-static --disable-pkg-config \
+        --prefix="$FULL/unused-prefix" \
+        CXXFLAGS="-O2 -DNDEBUG" CFLAGS="-O2" FFLAGS="-O2" CPPFLAGS="-I$MUMPS_DIR/libseq -DHAVE_CSTDDEF" \
+        --with-mumps-incdir="$MUMPS_DIR/include" \
+        --with-mumps-lib="-L$MUMPS_DIR/lib -ldmumps -lmumps_common -lpord -L$MUMPS_DIR/libseq -lmpiseq" \
+        --with-blas-lib=-lblas --with-lapack-lib=-llapack) >"$FULL/ipopt-configure.log" 2>&1
+    log "compiling Ipopt 3.11.9 (~3 min)"
+    make -C "$ipopt_build/Ipopt" -j"$(nproc)" >"$FULL/ipopt-build.log" 2>&1
+    DRIVER_CPPFLAGS=(-DHAVE_CONFIG_H -I"$SRC/Ipopt/src/Interfaces" -I"$SRC/Ipopt/src/Algorithm")
+    DRIVER_LIBIPOPT=("$ipopt_build/Ipopt/src/Interfaces/.libs/libipopt.a")
+    compile_driver "$ipopt_build/Ipopt/src/Common" \
+        -L"$MUMPS_DIR/lib" -ldmumps -lmumps_common -lpord -L"$MUMPS_DIR/libseq" -lmpiseq \
+        -l:liblapack.so.3 -l:libblas.so.3 -lgfortran -lpthread
+    echo full >"$RECIPE_STAMP"
 }
 
 # Copy the built driver to $TARGET.  rm first: $TARGET may be a symlink to a
@@ -187,6 +313,7 @@ build_bookworm() {
         fetch_source
     fi
     compile_driver /usr/include/coin
+    echo driver >"$RECIPE_STAMP"
     install_driver
 }
 
@@ -233,6 +360,7 @@ build_trixie_with_bookworm_libs() {
     rpath=$(IFS=:; echo "${libdirs[*]}")
     compile_driver "$PREFIX/usr/include/coin" "${libdirs[@]/#/-L}" \
         -Wl,--disable-new-dtags -Wl,-rpath,"$rpath"
+    echo driver >"$RECIPE_STAMP"
     install_driver
 }
 
@@ -250,9 +378,19 @@ if [[ -n ${ROBOCOP_IPOPT:-} ]]; then
     fi
     log "ROBOCOP_IPOPT=$ROBOCOP_IPOPT is not an executable; ignoring it"
 fi
+# Recipe 2 is asked for, a driver of recipe 3 (Debian's MUMPS 5.5) is
+# installed, and recipe 2 has not failed here before.
+full_recipe_pending() {
+    [[ ${ROBOCOP_IPOPT_RECIPE:-} == full && ! -f $FULL_FAILED ]] &&
+        [[ $(ldd "$TARGET" 2>/dev/null) == *libdmumps_seq-5.5* ]]
+}
 if [[ -x $TARGET ]] && version=$(ipopt_version "$TARGET"); then
-    log "$TARGET already works: $version"
-    exit 0
+    if full_recipe_pending; then
+        log "$TARGET ($version) uses Debian 12's MUMPS 5.5; rebuilding with MUMPS 5.7 (recipe 2)"
+    else
+        log "$TARGET already works: $version"
+        exit 0
+    fi
 fi
 while read -r exe; do
     [[ $(cd "$(dirname "$exe")" && pwd -P) == "$VENV_BIN" ]] && continue
@@ -265,12 +403,32 @@ mkdir -p "$WORK"
 # shellcheck source=/dev/null
 codename=$(. /etc/os-release 2>/dev/null && echo "${ID:-}:${VERSION_CODENAME:-}")
 log "provisioning ipopt for $codename into $TARGET"
-if [[ -x $BUILD/ipopt ]] && ipopt_version "$BUILD/ipopt" >/dev/null; then
+want_full=
+case $codename in
+    debian:bookworm | debian:trixie)
+        [[ ${ROBOCOP_IPOPT_RECIPE:-} != full || -f $FULL_FAILED ]] || want_full=1
+        ;;
+esac
+# a driver without a stamp predates recipe 2
+if [[ -x $BUILD/ipopt ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
+    [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "${want_full:+full}${want_full:-driver}" ]]; then
     # Built earlier (for another venv) and still runs on this system.
-    log "reusing the driver built earlier in $BUILD"
+    log "reusing the driver built earlier in $BUILD ($(cat "$RECIPE_STAMP" 2>/dev/null || echo 'recipe unknown'))"
     install_driver
 else
-    case $codename in
+    rc=1
+    if [[ -n $want_full ]]; then
+        try build_full
+        if [[ $rc -eq 0 ]]; then
+            install_driver
+            # the build trees (~150 MB) are not needed once the driver is linked
+            rm -rf "$FULL"
+        else
+            log "recipe 2 (MUMPS 5.7 + Ipopt 3.11.9 from source) failed (logs in $FULL); trying the driver-only build"
+            touch "$FULL_FAILED"
+        fi
+    fi
+    [[ $rc -eq 0 ]] || case $codename in
         debian:bookworm)
             try build_bookworm
             [[ $rc -eq 0 ]] || die "building the Ipopt 3.11 AMPL driver failed"
