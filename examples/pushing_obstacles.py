@@ -15,7 +15,9 @@ Two solves are printed:
 * reference settings — PyRoboCOP ``compl = 1`` (Σ φ over *all* 18 pairs of an element ≤ n_cc²·δ_ref, our
   ``scholtes_sum`` grouped by element with δ = n_cc·δ_ref) and δ following Ipopt's barrier parameter to the
   floor δ_ref = 1e-6 (the outer-sequence replacement of ``compladapt = 1``), the reference's zero start of
-  the collision variables, Ipopt tol 1e-6;
+  the collision variables, Ipopt tol 1e-6 and Ipopt's default ``bound_relax_factor`` 1e-8, which the
+  reference keeps (our loop's default is 0): with 0 the same sequence ends at another local optimum,
+  J = 4.8146; with 1e-8 at J = 4.9612686 (rel. diff 4.8e-6, 484 iterations against the reference's 466);
 * our default loop — ``scholtes`` per pair from δ = 1 by κ = 0.1 to a measured residual ≤ 1e-8, collision
   variables started at the projection (closest points of the initial guess).
 
@@ -91,7 +93,7 @@ def solve_reference(problem=None, **collision):
         stop="delta_floor",
         mu_init_factor=1.0 / n,
         polish=False,
-        options={"tol": 1e-6},
+        options={"tol": 1e-6, "bound_relax_factor": 1e-8},  # Ipopt's default, kept by the reference
         transform_options={"group_by": element_of(tr)},
     )
     return res, tr, record

@@ -1,8 +1,8 @@
 """Collision-avoidance examples end to end: car parking (spec §6.6, §6.7) and pushing among obstacles (§6.9).
 
 Objectives are asserted at rel 1e-4 against the reference (spec Appendix A's advice for MPCC optima reached
-on another solver path; measured: car one 4.6e-5, car two 1e-9).  Distances are the *true* polytope
-distances (numpy, independent of the blocks) at every collocation point:
+on another solver path; measured: car one 4.6e-5, car two 1e-9, pushing 4.8e-6).  Distances are the *true*
+polytope distances (numpy, independent of the blocks) at every collocation point:
 
 * runs under the reference settings end at the δ floor 1e-6 with the relaxation still active (α·ν ≤ 1e-6
   per pair), so the block's closest points are only approximately the true ones: ≥ ε_ij − 1e-3
@@ -120,12 +120,10 @@ def test_pushing_default_loop_keeps_distance(pushing_default):
     assert min_distance_at_points(tr, record) >= record.pairs[0].separation - EXACT_TOL
 
 
-@pytest.mark.xfail(
-    reason="the outer-sequence replacement of δ-follows-μ ends at J = 4.8146 (rel. diff 3e-2, lower than the "
-    "reference's 4.961292567): another local optimum than the reference's single-run path; the sizes match "
-    "the reference's NLP exactly (5604/3700). Not reproduced with the AMPL executable",
-    strict=True,
-)
 def test_pushing_reference_settings_objective(pushing_reference):
     res, _, _ = pushing_reference
+    # measured: J = 4.961268555 (rel. 4.8e-6) with Ipopt's bound_relax_factor 1e-8 as in the reference
+    # (with 0: J = 4.8146, another local optimum)
     assert res.objective == pytest.approx(PUSH_REF["objective"], rel=PUSH_REF["objective_rel_tol"])
+    # measured -5.816e-5 against -5.78e-5: the same point, not only the same objective
+    assert res.final_state[3] == pytest.approx(PUSH_REF["final_x3"], abs=1e-6)
