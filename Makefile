@@ -24,7 +24,7 @@ ipopt: | $(PY)
 	bash scripts/provision_ipopt.sh $(VENV)
 
 demo: setup
-	$(PY) examples/pendulum.py
+	$(PY) examples/pushing_obstacles.py
 
 test: setup
 	$(PY) -m pytest -q tests
