@@ -283,14 +283,16 @@ def animate_scene(problem, res, path: Path, moving: Sequence[int], fps: int = 12
 
 
 # -- main -----------------------------------------------------------------------------------------------
-def report(label: str, res, tr, record, seconds: float, ref_value: float | None = None) -> dict:
-    """Print objective, iterations, residual and the true min distances; return them as a dict."""
+def report(label: str, res, tr, record, seconds: float, ref_value: float | None = None, extra: str = "") -> dict:
+    """Print objective, iterations, residual (then ``extra``) and the true min distances; return them."""
     from pyomo_robocop.transform.collision import check_distances
 
     line = f"{label}: {res.status:8s} J = {res.objective:.10g}"
     if ref_value is not None:
         line += f"  (reference {ref_value:.10g}, rel. diff {abs(res.objective / ref_value - 1):.1e})"
-    print(line + f"  Ipopt iterations {res.iterations}, {seconds:.1f} s, residual {res.info['residual']:.1e}")
+    print(
+        line + f"  Ipopt iterations {res.iterations}, {seconds:.1f} s, residual {res.info['residual']:.1e}{extra}"
+    )
     df = check_distances(tr, record, n_inner=10)
     out = {"objective": res.objective, "status": res.status, "iterations": res.iterations, "seconds": seconds}
     parts = []

@@ -36,6 +36,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from car_parking import animate_scene, plot_scene, square, transcribe_with_objects  # noqa: E402
+from car_parking import report as car_report  # noqa: E402
 from pushing_slipping import PlanarPusherSlipping, reference_rule  # noqa: E402
 
 # Spec §6.9 / Appendix A (code version, the repository's test class)
@@ -108,26 +109,9 @@ def solve_default(problem=None, **collision):
 
 
 def report(label: str, res, tr, record, seconds: float, ref_value: float | None = None) -> dict:
-    """Print objective, iterations, residual and the true distances; return them."""
-    from pyomo_robocop.transform.collision import check_distances
-
-    line = f"{label}: {res.status:8s} J = {res.objective:.10g}"
-    if ref_value is not None:
-        line += f"  (reference {ref_value:.10g}, rel. diff {abs(res.objective / ref_value - 1):.1e})"
-    print(
-        line + f"  Ipopt iterations {res.iterations}, {seconds:.1f} s, residual {res.info['residual']:.1e}, "
-        f"final x3 {res.final_state[3]:.3e}"
-    )
-    df = check_distances(tr, record, n_inner=10)
-    out = {"objective": res.objective, "status": res.status, "iterations": res.iterations, "seconds": seconds}
-    parts = []
-    for (i, j), part in df.groupby(["i", "j"]):
-        at_points = float(part.loc[part.kind == "point", "distance"].min())
-        inside = float(part.loc[part.kind == "inner", "distance"].min())
-        out[i, j] = (at_points, inside)
-        parts.append(f"pair ({i},{j}): {at_points:.5f} at points, {inside:.5f} inside elements")
-    print("  true min distance: " + "; ".join(parts) + f"  (ε_ij = {record.pairs[0].separation})")
-    return out
+    """car_parking's report plus the final contact position x3."""
+    extra = f", final x3 {res.final_state[3]:.3e}"
+    return car_report(label, res, tr, record, seconds, ref_value, extra=extra)
 
 
 def main(argv: Sequence[str] | None = None):
