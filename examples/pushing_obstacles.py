@@ -37,7 +37,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from car_parking import animate_scene, plot_scene, square, transcribe_with_objects  # noqa: E402
 from car_parking import report as car_report  # noqa: E402
-from pushing_slipping import PlanarPusherSlipping, reference_rule  # noqa: E402
+from pushing_slipping import PlanarPusherSlipping, solve_reference_settings  # noqa: E402
 
 # Spec §6.9 / Appendix A (code version, the repository's test class)
 REFERENCE = {
@@ -78,24 +78,15 @@ class PushingObstacles(PlanarPusherSlipping):
 
 def solve_reference(problem=None, **collision):
     """Reference settings (module docstring); returns (Result, tr, record)."""
-    from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
     from pyomo_robocop.transform.collision import element_of
 
     collision.setdefault("start", "zeros")
     tr, record = transcribe_with_objects(problem or PushingObstacles(), **collision)
     n = problem.n_cc if problem else 2
     n += record.n_complementarity // len(record.points)  # pairs per element after augmentation (18)
-    res = solve_ocp_mpcc(
-        tr,
-        "scholtes_sum",
-        delta0=n * 0.1,
-        rule=reference_rule(n),
-        delta_min=n * 1e-6,
-        stop="delta_floor",
-        mu_init_factor=1.0 / n,
-        polish=False,
-        options={"tol": 1e-6, "bound_relax_factor": 1e-8},  # Ipopt's default, kept by the reference
-        transform_options={"group_by": element_of(tr)},
+    # Ipopt's default bound_relax_factor, which the reference mains keep (our loop's default is 0)
+    res = solve_reference_settings(
+        tr, n, options={"bound_relax_factor": 1e-8}, transform_options={"group_by": element_of(tr)}
     )
     return res, tr, record
 

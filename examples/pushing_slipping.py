@@ -120,27 +120,32 @@ def reference_rule(n_cc: int):
     return rule
 
 
-def solve_reference(goal=(0.0, 0.0), **kw):
-    """Reference settings (module docstring); returns the pyomo_robocop Result."""
-    import pyomo_robocop as prc
+def solve_reference_settings(tr, n_pairs: int, options: dict | None = None, **kw):
+    """PyRoboCOP's compl = 1 with δ following μ (module docstring) on a transcription with ``n_pairs``
+    complementarity pairs per element; ``options`` are added to Ipopt's tol 1e-6, ``kw`` go to the loop."""
     from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
 
-    problem = PlanarPusherSlipping(goal)
-    n = problem.n_cc
-    tr = prc.transcribe(problem, roots="radau", ncolloc=1)
     return solve_ocp_mpcc(
         tr,
         "scholtes_sum",
-        delta0=n * 0.1,
-        rule=reference_rule(n),
-        delta_min=n * 1e-6,
+        delta0=n_pairs * 0.1,
+        rule=reference_rule(n_pairs),
+        delta_min=n_pairs * 1e-6,
         stop="delta_floor",
-        mu_init_factor=1.0 / n,
+        mu_init_factor=1.0 / n_pairs,
         polish=False,
-        tol=1e-8,
-        options={"tol": 1e-6},
+        options={"tol": 1e-6, **(options or {})},
         **kw,
     )
+
+
+def solve_reference(goal=(0.0, 0.0), **kw):
+    """Reference settings (module docstring); returns the pyomo_robocop Result."""
+    import pyomo_robocop as prc
+
+    problem = PlanarPusherSlipping(goal)
+    tr = prc.transcribe(problem, roots="radau", ncolloc=1)
+    return solve_reference_settings(tr, problem.n_cc, tol=1e-8, **kw)
 
 
 def solve_default(goal=(0.0, 0.0), **kw):
