@@ -29,7 +29,7 @@ import numpy as np
 
 from pyomo_robocop.model import transcribe
 from pyomo_robocop.results import Result
-from pyomo_robocop.solve import solve
+from pyomo_robocop.solve import solve, solve_ocp_mpcc
 
 
 @dataclass
@@ -104,13 +104,16 @@ class OCP:
             raise ValueError(f"set_der: {state!r} is not a declared state")
         self._dynamics[state] = rhs
 
-    def subject_to(self, g: Callable, lb: float = 0.0, ub: float = 0.0):
-        """Path constraint lb ≤ g(v) ≤ ub at every collocation point (an equation when lb = ub = 0)."""
-        if lb > ub:
-            raise ValueError(f"subject_to: lb = {lb} > ub = {ub}")
-        if lb == 0.0 and ub == 0.0:
+    def subject_to(self, g: Callable, lb: float | None = None, ub: float | None = None):
+        """Path constraint at every collocation point: g(v) = 0 when neither bound is given, else
+        lb ≤ g(v) ≤ ub (a missing bound is infinite)."""
+        if lb is None and ub is None:
             self._equations.append(g)
             return
+        lb = -np.inf if lb is None else lb
+        ub = np.inf if ub is None else ub
+        if lb > ub:
+            raise ValueError(f"subject_to: lb = {lb} > ub = {ub}")
         slack = self.algebraic(f"_slack{len(self._algebraic)}", lb, ub)
         self._equations.append(lambda v, g=g, slack=slack: g(v) - getattr(v, slack))
 
@@ -145,9 +148,15 @@ class OCP:
             )
         return _ProtocolAdapter(self)
 
-    def solve(self, roots: str = "radau", ncolloc: int = 1, options: dict | None = None) -> Result:
-        """Transcribe and solve; see :func:`pyomo_robocop.transcribe` and :func:`pyomo_robocop.solve`."""
-        return solve(transcribe(self.problem(), roots=roots, ncolloc=ncolloc), options)
+    def solve(self, roots: str = "radau", ncolloc: int = 1, options: dict | None = None, **mpcc: Any) -> Result:
+        """Transcribe and solve: :func:`pyomo_robocop.solve`, or with complementarity pairs the δ loop
+        :func:`pyomo_robocop.solve_ocp_mpcc` (``mpcc`` keywords go to it)."""
+        tr = transcribe(self.problem(), roots=roots, ncolloc=ncolloc)
+        if self._pairs:
+            return solve_ocp_mpcc(tr, options=options, **mpcc)
+        if mpcc:
+            raise ValueError(f"{sorted(mpcc)}: δ-loop options need complementarity pairs")
+        return solve(tr, options)
 
 
 class _ProtocolAdapter:

@@ -150,7 +150,7 @@ def test_transforming_twice_is_refused():
 
 
 def test_unknown_relaxation_name_is_refused():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="scholtes_typo"):
         apply(corner_model(), relaxation="scholtes_typo")
 
 

@@ -290,7 +290,8 @@ def test_slipping_stick_slip_stick(slipping_sequence):
 
 
 def test_slipping_sequence_no_better_than_our_mpcc(slipping_sequence):
-    mpcc = pytest.importorskip("pyomo_robocop.solve.mpcc", reason="complementarity solve loop not available")
+    from pyomo_robocop.solve import mpcc
+
     problem, res = slipping_sequence
     tr = prc.transcribe(pms.PushingSlipping(), roots="radau", ncolloc=1)
     cc = mpcc.solve_ocp_mpcc(tr, "scholtes_sum", rule="barrier", options={"tol": 1e-6}, progress=False)

@@ -2,15 +2,8 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
+import pushing_slipping  # examples/ is on sys.path via tests/conftest.py
 import pytest
-
-# until the lead's tests/conftest.py puts examples/ on sys.path
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
-
-import pushing_slipping  # noqa: E402
 
 # Our default loop (scholtes per pair, δ ×0.1 from 1, polish) on this transcription — measured here,
 # not a reference value: the point is S-stationary with residual ≤ 1e-8 (see the example's docstring).

@@ -35,7 +35,7 @@ def test_minimum_time_with_a_path_inequality(ipopt):
     ocp.control("acc", lb=-1, ub=1)
     ocp.set_der("pos", lambda v: v.tf * v.vel)
     ocp.set_der("vel", lambda v: v.tf * v.acc)
-    ocp.subject_to(lambda v: v.vel, lb=-1e30, ub=0.6)
+    ocp.subject_to(lambda v: v.vel, ub=0.6)
     ocp.add_objective(terminal=lambda v: v.tf)
     res = ocp.solve()
     assert res.status == "optimal", res.message
@@ -57,3 +57,23 @@ def test_bad_declarations():
         ocp.subject_to(lambda v: v.x, lb=1, ub=0)
     with pytest.raises(ValueError, match="either times"):
         prc.OCP(T=10)
+
+
+def test_complementarity_pairs_go_through_the_delta_loop(ipopt):
+    # VBP example 1 (spec §6.11) stated with the OCP verbs, against the class in examples/vbp.py, same grid
+    from vbp import VBPExample
+
+    ocp = prc.OCP(T=100, tf=1.0)
+    ocp.state("x", start=1.0)
+    ocp.control("u")
+    ocp.algebraic("v", lb=0.0)
+    ocp.algebraic("w", lb=0.0)
+    ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
+    ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
+    ocp.complementarity("v", "w")
+    ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
+    res = ocp.solve()
+    ref = prc.solve_ocp_mpcc(prc.transcribe(VBPExample(1, T=100)))
+    assert res.status == ref.status == "optimal"
+    assert res.info["residual"] <= 1e-8
+    assert res.objective == pytest.approx(ref.objective, rel=1e-6)

@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import pyomo.environ as pe
 import pytest
-from pendulum import InvertedPendulum
+from pendulum import REFERENCE, InvertedPendulum
 from pyomo.mpec import Complementarity, complements
 
 import pyomo_robocop as prc
@@ -38,6 +38,17 @@ def test_infeasible_problem_is_reported(ipopt):
     assert res.status in ("infeasible", "failed")
     assert not res.success
     assert res.message
+
+
+def test_plain_solve_of_a_relaxed_model_is_not_optimal(ipopt):
+    from vbp import VBPExample
+
+    tr = prc.transcribe(VBPExample(1, T=50))
+    pe.TransformationFactory("robocop.complementarity").apply_to(tr.model, relaxation="scholtes", delta=1.0)
+    res = prc.solve(tr)
+    # Ipopt converged on the relaxed problem, but the pairs are far from complementary at δ = 1
+    assert res.status == "relaxed" and res.info["residual"] > 1e-8
+    assert "solve_ocp_mpcc" in res.message
 
 
 def test_untransformed_complementarity_is_refused():
@@ -80,7 +91,7 @@ def test_result_frames_plot_and_roundtrip(ipopt, tmp_path):
     for name in ("states", "derivatives", "algebraic", "controls"):
         assert getattr(back, name).equals(getattr(res, name)), name
     assert back.final_state == pytest.approx(res.final_state, abs=0)
-    assert res.final_state == pytest.approx([tr.block.xf[0].value, tr.block.xf[1].value], abs=1e-8)
+    assert res.final_state == pytest.approx(REFERENCE[("radau", 2)]["final_state"], rel=1e-6, abs=1e-9)
 
 
 def test_explicit_euler_labels_states_and_controls_by_their_own_times(ipopt):

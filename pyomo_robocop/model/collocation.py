@@ -45,7 +45,7 @@ def collocation_roots(scheme: str, ncolloc: int) -> np.ndarray:
     elif scheme == "explicit_euler":
         x = np.array([-1.0])
     else:
-        raise ValueError(scheme)
+        raise ValueError(f"scheme {scheme!r} is not one of {', '.join(SCHEMES)}")
     return np.sort((x + 1.0) / 2.0)
 
 

@@ -149,7 +149,7 @@ def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRu
         # tee into a buffer: Pyomo keeps no log file when ipopt exits non-zero (e.g. an unknown option)
         with capture_output(output), LoggingIntercept(pyomo_log, "pyomo"):
             results = solver.solve(model, options=opts, load_solutions=False, tee=True)
-    except (ApplicationError, RuntimeError, ValueError, OSError) as err:  # non-zero exit, crash, bad .sol
+    except (ApplicationError, RuntimeError, OSError) as err:  # non-zero exit, crash, missing .sol
         log = output.getvalue()
         tail = " | ".join(log.strip().splitlines()[-2:])
         log += pyomo_log.getvalue()

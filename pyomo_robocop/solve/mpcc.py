@@ -375,7 +375,14 @@ def solve_mpcc(
                 break
         delta = max(delta_min, next_delta(delta, rule, kappa, theta))
 
-    if polish and record.n_pairs and good is not None and status not in ("failed",) and certificate is None:
+    # no polishing solve once the time budget is spent
+    if (
+        polish
+        and record.n_pairs
+        and good is not None
+        and status not in ("failed", "time_limit")
+        and certificate is None
+    ):
         if attempt_polish(measure(record)) and status != "optimal":
             message = f"{message}; polishing solve reached residual {measure(record).value:.2e} <= tol"
             status = "optimal"
@@ -540,7 +547,9 @@ def solve_ocp_mpcc(
         "scheme": tr.scheme,
         "ncolloc": tr.ncolloc,
     }
-    return Result.from_transcription(tr, out.status, out.message, out.objective, out.iterations, timing, info)
+    result = Result.from_transcription(tr, out.status, out.message, out.objective, out.iterations, timing, info)
+    # a mode-sequence transcription adds physical time, the mode index and the durations
+    return tr.annotate(result) if hasattr(tr, "annotate") else result
 
 
 def _element_of(tr: Any, key: tuple) -> int:

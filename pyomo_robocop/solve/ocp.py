@@ -8,8 +8,10 @@ from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.results.result import Result
 from pyomo_robocop.solve.executable import IpoptExecutable
 from pyomo_robocop.solve.ipopt import run_ipopt
+from pyomo_robocop.transform.complementarity import get_relaxation, measure
 
 DEFAULT_OPTIONS = {"tol": 1e-6}  # the reference mains' setting (spec §3.4)
+RESIDUAL_TOL = 1e-8  # complementarity residual below which a relaxed solve counts as solved (as solve_mpcc)
 
 
 def solve(
@@ -22,6 +24,18 @@ def solve(
     run = run_ipopt(tr.model, {**DEFAULT_OPTIONS, **(options or {})}, executable)
     timing = {**tr.timing, **run.timing}
     info = {"executable": run.executable, "scheme": tr.scheme, "ncolloc": tr.ncolloc}
-    result = Result.from_transcription(tr, run.status, run.message, run.objective, run.iterations, timing, info)
+    status, message = run.status, run.message
+    if get_relaxation(tr.model) is not None:
+        # a model relaxed by robocop.complementarity solves a relaxed problem: optimal only if the measured
+        # residual of the original pairs is within tolerance (solve_ocp_mpcc tightens δ until it is)
+        residual = measure(tr.model)
+        info["residual"] = residual.value
+        if status == "optimal" and not residual <= RESIDUAL_TOL:
+            status = "relaxed"
+            message = (
+                f"{message} (relaxed problem: complementarity residual {residual.value:.2e} > "
+                f"{RESIDUAL_TOL:.0e}; use solve_ocp_mpcc to tighten δ)"
+            )
+    result = Result.from_transcription(tr, status, message, run.objective, run.iterations, timing, info)
     # a mode-sequence transcription adds physical time, the mode index and the durations
     return tr.annotate(result) if hasattr(tr, "annotate") else result

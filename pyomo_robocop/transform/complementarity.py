@@ -66,6 +66,8 @@ from pyomo.core.expr.relational_expr import EqualityExpression, InequalityExpres
 from pyomo.mpec import Complementarity
 from pyomo.repn import generate_standard_repn
 
+from pyomo_robocop.problem import INFINITY_THRESHOLD as INFINITY  # |bound| at or above: no bound
+
 RELAXATIONS = (
     "scholtes",
     "scholtes_sum",
@@ -77,7 +79,6 @@ RELAXATIONS = (
     "elastic_linf",
 )
 PENALTY_RELAXATIONS = ("penalty", "elastic_l1", "elastic_linf")
-INFINITY = 1e19  # |bound| at or above this means "no bound", as for Ipopt
 
 
 class ComplementarityError(ValueError):
@@ -524,7 +525,10 @@ def measure(model_or_record: Any) -> Residual:
     """Measure the complementarity residual of a transformed model at its current point."""
     record = model_or_record if isinstance(model_or_record, Relaxation) else get_relaxation(model_or_record)
     if record is None:
-        raise ComplementarityError("the model was not transformed by robocop.complementarity")
+        raise ComplementarityError(
+            "the model was not transformed by robocop.complementarity: apply "
+            "TransformationFactory('robocop.complementarity').apply_to(model) first, or solve it with solve_mpcc"
+        )
     rows = []
     for pair in record.measured:
         G, H = _value(pair.G), _value(pair.H)

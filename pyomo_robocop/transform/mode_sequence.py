@@ -67,9 +67,9 @@ from pyomo_robocop.model.modes import (
     check_elements,
     check_side,
 )
+from pyomo_robocop.problem import INFINITY_THRESHOLD as INFINITY  # |bound| at or above: no bound
 
 SCHEMES = {"radau": "LAGRANGE-RADAU", "legendre": "LAGRANGE-LEGENDRE"}
-INFINITY = 1e19
 
 
 def _config() -> ConfigDict:
