@@ -47,7 +47,8 @@ def test_each_relaxation_solves_into_its_relaxed_set(relaxation):
     run = run_ipopt(m, {"bound_relax_factor": 0, "tol": 1e-10})
     assert run.status == "optimal"
     x1, x2 = pe.value(m.x[1]), pe.value(m.x[2])
-    assert x1 == pytest.approx(1.0, abs=2e-2) and x2 <= 2e-2
+    # every relaxed set keeps x1 within O(δ) of 1 (measured ≤ 1.0001e-4); x2 ≤ √δ, the Kanzow–Schwartz corner
+    assert x1 == pytest.approx(1.0, abs=2 * DELTA) and x2 <= DELTA**0.5 * (1 + 1e-6)
     product = x1 * x2
     if relaxation in ("scholtes", "scholtes_sum"):
         assert product <= DELTA * (1 + 1e-6)

@@ -285,6 +285,8 @@ def test_slipping_stick_slip_stick(slipping_sequence):
     # the complementarity optimum (the grids differ — 100 elements each — so this is a consistency check,
     # with a wide margin here: J ≈ 23.0 against 10.6)
     assert res.objective >= SLIPPING_REFERENCE * (1 - 1e-3)
+    # and the value itself (measured twice, identical; durations 8.7125, 1.2222, 0.0652 s)
+    assert res.objective == pytest.approx(23.03214525, rel=1e-6)
     slip = res.algebraic[res.algebraic["mode"] == 1]
     assert (slip["y1"].abs() <= 1e-7).all()  # on the cone edge while slipping
 

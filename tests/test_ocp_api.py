@@ -39,7 +39,9 @@ def test_minimum_time_with_a_path_inequality(ipopt):
     ocp.add_objective(terminal=lambda v: v.tf)
     res = ocp.solve()
     assert res.status == "optimal", res.message
-    assert res.parameters["p0"] == pytest.approx(1 / 0.6 + 0.6, rel=0.02)
+    # measured 2.26692218 on 60 Radau-1 elements; the continuous optimum 1/0.6 + 0.6 is within O(h) of it
+    assert res.parameters["p0"] == pytest.approx(2.26692218, rel=1e-6)
+    assert res.parameters["p0"] == pytest.approx(1 / 0.6 + 0.6, rel=2e-3)
     assert res.algebraic["y0"].max() <= 0.6 + 1e-8
 
 

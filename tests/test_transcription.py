@@ -113,8 +113,8 @@ def test_minimum_time_through_a_time_scaling_parameter(ipopt, roots, ncolloc):
     problem = MinTimeDoubleIntegrator()
     res = prc.solve(prc.transcribe(problem, roots, ncolloc))
     assert res.status == "optimal", res.message
-    # bang-bang optimum t_f = 2; the discretised one is within O(h) = 1/40 of it (measured 2.00–2.05)
-    assert res.parameters["p0"] == pytest.approx(2.0, abs=0.06)
+    # bang-bang optimum t_f = 2; the discretised one is measured 2 + 3.6e-6 (Radau 1), 2 + 7.3e-6 (Legendre 2)
+    assert res.parameters["p0"] == pytest.approx(2.0, abs=2e-5)
     assert res.objective == pytest.approx(res.parameters["p0"], rel=1e-10)
     assert res.final_state == pytest.approx([1.0, 0.0], abs=1e-8)
     # objective_mayer receives element 0's (n_d, K+1) state matrix, an (n_d, 1) final column, (n_p, 1) params
