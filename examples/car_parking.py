@@ -64,6 +64,16 @@ def square(cx: float, cy: float, h: float) -> np.ndarray:
     )
 
 
+def fill_rotated_square(verts, x, radius: float) -> None:
+    """Write into verts (3 × 4) a square of circumradius ``radius`` centred at (x[0], x[1]), rotated by
+    -x[2] (the reference's convention for both the car and the slider), in the plane z = 0."""
+    for k in range(4):
+        angle = np.pi / 4 + k * np.pi / 2 - x[2]
+        verts[0, k] = x[0] + radius * np.cos(angle)
+        verts[1, k] = x[1] + radius * np.sin(angle)
+        verts[2, k] = 0.0
+
+
 class CarParking:
     """Kinematic car parking past static square obstacles: 4 states, 2 controls, collision avoidance.
 
@@ -123,11 +133,7 @@ class CarParking:
     def get_object_vertices(self, verts, ind, x, xdot, y, u):
         """Fill verts (3 × 4) with object ind's vertices; the car's rotate by -θ (θ from the y axis)."""
         if ind == self.car_index:
-            for k in range(4):
-                angle = np.pi / 4 + k * np.pi / 2 - x[2]
-                verts[0, k] = x[0] + CAR_RADIUS * np.cos(angle)
-                verts[1, k] = x[1] + CAR_RADIUS * np.sin(angle)
-                verts[2, k] = 0.0
+            fill_rotated_square(verts, x, CAR_RADIUS)
         else:
             verts[:, :] = self.obstacles[ind if ind < self.car_index else ind - 1]
 

@@ -32,10 +32,8 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from car_parking import animate_scene, plot_scene, square, transcribe_with_objects  # noqa: E402
+from car_parking import animate_scene, fill_rotated_square, plot_scene, square, transcribe_with_objects  # noqa: E402
 from car_parking import report as car_report  # noqa: E402
 from pushing_slipping import PlanarPusherSlipping, solve_reference_settings  # noqa: E402
 
@@ -67,11 +65,7 @@ class PushingObstacles(PlanarPusherSlipping):
     def get_object_vertices(self, verts, ind, x, xdot, y, u):
         """Fill verts (3 × 4): the slider's square (rotated by -θ, as the reference) or an obstacle."""
         if ind == 1:
-            for k in range(4):
-                angle = np.pi / 4 + k * np.pi / 2 - x[2]
-                verts[0, k] = x[0] + SLIDER_RADIUS * np.cos(angle)
-                verts[1, k] = x[1] + SLIDER_RADIUS * np.sin(angle)
-                verts[2, k] = 0.0
+            fill_rotated_square(verts, x, SLIDER_RADIUS)
         else:
             verts[:, :] = self.obstacles[0 if ind == 0 else 1]
 
