@@ -7,19 +7,19 @@
 # Policy, in order:
 #   1. $ROBOCOP_IPOPT, a working VENV/bin/ipopt, or an ipopt on PATH (outside
 #      VENV/bin) is used as it is: report it and stop.
-#   2. With ROBOCOP_IPOPT_RECIPE=full, on Debian 12 (bookworm) or 13
-#      (trixie): build Ipopt 3.11.9 whole from
-#      Debian's coinor-ipopt source (bookworm), static, against a sequential
-#      MUMPS built from Debian's mumps source (trixie, 5.7.x), and link the
-#      AMPL driver statically against both.  Sequential MUMPS: a solver
-#      process starts in a few ms (a trajectory optimisation may start it many
+#   2. On Debian 12 (bookworm) or 13 (trixie), unless
+#      ROBOCOP_IPOPT_RECIPE=driver: build Ipopt 3.11.9 whole from Debian's
+#      coinor-ipopt source (bookworm), static, against a sequential MUMPS
+#      built from Debian's mumps source (trixie, 5.7.x), and link the AMPL
+#      driver statically against both.  Sequential MUMPS: a solver process
+#      starts in a few ms (a trajectory optimisation may start it many
 #      times).  MUMPS 5.7 rather than bookworm's 5.5.1: on the same .nl files
 #      Ipopt's own CPU time is 2.2-4.4x lower (5.5.1 factorises these banded
 #      KKT systems as many tiny fronts; benchmarks/perf_summary.py measures
-#      it).  Costs ~5 min of compiling once.  Opt-in for now: the rounding
-#      differs from MUMPS 5.5.1's, and a nonconvex δ loop (pushing with
-#      slipping) then ends in another local optimum than the tests pin.
-#   3. Otherwise (or if recipe 2 fails), on bookworm:
+#      it).  Costs ~5 min of compiling once per machine: the executable is
+#      kept in a cache outside the clone (ROBOCOP_CACHE_DIR, default
+#      ~/.cache/pyomo-robocop), which later clones and venvs reuse.
+#   3. With ROBOCOP_IPOPT_RECIPE=driver (or if recipe 2 fails), on bookworm:
 #      compile only Ipopt's AMPL driver from the same source against the
 #      system's coinor-libipopt-dev (MUMPS 5.5.1).  On trixie: its
 #      coinor-ipopt 3.14 uses parallel MUMPS, whose OpenMPI initialisation
@@ -31,8 +31,8 @@
 #   4. Elsewhere: apt-get install coinor-ipopt where apt exists, else fail
 #      with instructions.
 #
-# With ROBOCOP_IPOPT_RECIPE=full, a VENV/bin/ipopt of recipe 3 (linked to
-# MUMPS 5.5) is rebuilt by recipe 2 unless recipe 2 has failed on this
+# A VENV/bin/ipopt of recipe 3 (linked to MUMPS 5.5) is replaced by recipe
+# 2's unless ROBOCOP_IPOPT_RECIPE=driver or recipe 2 has failed on this
 # machine before (REPO/.local/ipopt/full-recipe-failed; delete it to retry).
 #
 # Downloads and build artefacts live in REPO/.local/ipopt/ (git-ignored).
@@ -64,6 +64,11 @@ FULL=$WORK/full              # recipe 2: MUMPS and Ipopt build trees
 # the mark that recipe 2 failed on this machine (then recipe 3 is kept).
 RECIPE_STAMP=$BUILD/recipe
 FULL_FAILED=$WORK/full-recipe-failed
+RECIPE=${ROBOCOP_IPOPT_RECIPE:-full}
+[[ $RECIPE == full || $RECIPE == driver ]] ||
+    { echo "[ipopt] ROBOCOP_IPOPT_RECIPE must be 'full' or 'driver', not '$RECIPE'" >&2; exit 2; }
+# Recipe 2's executable, per release; bump the revision when recipe 2 changes.
+CACHE_ROOT=${ROBOCOP_CACHE_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/pyomo-robocop}
 
 # Print the "Ipopt X.Y.Z ..." line of executable $1, or fail.  3.11 knows
 # only -v; 3.14 knows -v and --version.
@@ -305,6 +310,17 @@ install_driver() {
     install -m 755 "$BUILD/ipopt" "$TARGET"
 }
 
+# Copy recipe 2's executable from the cache into $BUILD if it runs here
+# (its shared libraries are system packages; install them if missing).
+reuse_cached() {
+    [[ -x $CACHED ]] || return 1
+    apt_install libblas3 liblapack3 libgfortran5 libamplsolver0 || return 1
+    ipopt_version "$CACHED" >/dev/null || return 1
+    mkdir -p "$BUILD"
+    cp "$CACHED" "$BUILD/ipopt"
+    echo full >"$RECIPE_STAMP"
+}
+
 build_bookworm() {
     apt_install g++ dpkg-dev coinor-libipopt-dev libamplsolver-dev
     # The source is kept in .local/ipopt: a new venv needs only a compile.
@@ -381,7 +397,7 @@ fi
 # Recipe 2 is asked for, a driver of recipe 3 (Debian's MUMPS 5.5) is
 # installed, and recipe 2 has not failed here before.
 full_recipe_pending() {
-    [[ ${ROBOCOP_IPOPT_RECIPE:-} == full && ! -f $FULL_FAILED ]] &&
+    [[ $RECIPE == full && ! -f $FULL_FAILED ]] &&
         [[ $(ldd "$TARGET" 2>/dev/null) == *libdmumps_seq-5.5* ]]
 }
 if [[ -x $TARGET ]] && version=$(ipopt_version "$TARGET"); then
@@ -406,14 +422,18 @@ log "provisioning ipopt for $codename into $TARGET"
 want_full=
 case $codename in
     debian:bookworm | debian:trixie)
-        [[ ${ROBOCOP_IPOPT_RECIPE:-} != full || -f $FULL_FAILED ]] || want_full=1
+        [[ $RECIPE != full || -f $FULL_FAILED ]] || want_full=1
         ;;
 esac
+CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r1/ipopt
 # a driver without a stamp predates recipe 2
 if [[ -x $BUILD/ipopt ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
     [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "${want_full:+full}${want_full:-driver}" ]]; then
     # Built earlier (for another venv) and still runs on this system.
     log "reusing the driver built earlier in $BUILD ($(cat "$RECIPE_STAMP" 2>/dev/null || echo 'recipe unknown'))"
+    install_driver
+elif [[ -n $want_full ]] && reuse_cached; then
+    log "reusing recipe 2's executable from the cache $CACHED"
     install_driver
 else
     rc=1
@@ -423,6 +443,11 @@ else
             install_driver
             # the build trees (~150 MB) are not needed once the driver is linked
             rm -rf "$FULL"
+            if mkdir -p "$(dirname "$CACHED")" && cp "$BUILD/ipopt" "$CACHED.new" && mv "$CACHED.new" "$CACHED"; then
+                log "cached the executable as $CACHED"
+            else
+                log "could not write the cache $CACHED (not needed: $TARGET is installed)"
+            fi
         else
             log "recipe 2 (MUMPS 5.7 + Ipopt 3.11.9 from source) failed (logs in $FULL); trying the driver-only build"
             touch "$FULL_FAILED"
