@@ -155,7 +155,7 @@ def step_costs() -> pd.DataFrame:
 
     mpcc.run_ipopt = timed_run
     try:
-        res = pushing_slipping.solve_default(progress=False)
+        res = pushing_slipping.solve_default(progress=False, nl_cache=False)  # the SolverFactory write per step
     finally:
         mpcc.run_ipopt = real_run
     df = pd.DataFrame(steps)

@@ -51,7 +51,9 @@ class IpoptRun:
     ``status``: ``optimal``, ``acceptable``, ``max_iterations``, ``time_limit``, ``infeasible``, ``failed``
     or ``error``; ``message`` Ipopt's EXIT line (or why there was none); ``iterations``; ``objective``
     (None when no point was loaded); ``timing`` seconds: ``solve_total`` (write + process + read back) and,
-    where Ipopt printed them, ``ipopt_cpu`` and ``function_evaluations``; ``log`` the full Ipopt output.
+    where Ipopt printed them, ``ipopt_cpu`` and ``function_evaluations``; ``log`` the full Ipopt output;
+    ``nl_write`` how the ``.nl`` file was made: ``"solverfactory"`` (:func:`run_ipopt`), ``"full"`` or
+    ``"cached"`` (:class:`~pyomo_robocop.solve.nl_cache.NlCache`).
     """
 
     status: str
@@ -61,6 +63,7 @@ class IpoptRun:
     timing: dict[str, float] = field(default_factory=dict)
     log: str = ""
     executable: str = ""
+    nl_write: str = ""
 
     @property
     def success(self) -> bool:
@@ -161,6 +164,7 @@ def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRu
             {"solve_total": time.perf_counter() - start},
             log,
             exe.path,
+            "solverfactory",
         )
     log = output.getvalue()
     status, message, iterations, timing = _parse_log(log)
@@ -172,4 +176,4 @@ def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRu
         active = list(model.component_data_objects(pe.Objective, active=True))
         objective = float(pe.value(active[0])) if active else None
     timing["solve_total"] = time.perf_counter() - start
-    return IpoptRun(status, message, iterations, objective, timing, log, exe.path)
+    return IpoptRun(status, message, iterations, objective, timing, log, exe.path, "solverfactory")

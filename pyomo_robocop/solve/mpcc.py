@@ -8,7 +8,9 @@ One outer step: set δ (the mutable Param of the relaxation), run Ipopt warm-sta
 point — primal values, bound multipliers (suffixes ``ipopt_zL_out/zU_out`` read back and sent as
 ``ipopt_zL_in/zU_in``) and constraint duals (``dual``), with ``warm_start_init_point=yes`` and
 ``mu_init`` = ``mu_init_factor``·δ (bounded to [1e-9, 0.1]) — then measure the residual on the user's own
-expressions: max |min(G, H)| and max G·H.  The loop stops with
+expressions: max |min(G, H)| and max G·H.  Where δ enters only the rows' bounds (scholtes, scholtes_sum,
+scholtes_equality) the ``.nl`` file is written once and later steps rewrite only its value segments
+(:mod:`pyomo_robocop.solve.nl_cache`).  The loop stops with
 
 * ``optimal``          — the last Ipopt run converged and both residuals are ≤ ``tol``;
 * ``max_outer_iterations`` / ``time_limit`` — the budget ran out first (best point kept);
@@ -45,6 +47,7 @@ from pyomo.core.base.constraint import ConstraintData
 
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, run_ipopt
+from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.transform.complementarity import (
     PENALTY_RELAXATIONS,
     ComplementarityError,
@@ -88,7 +91,9 @@ class MpccResult:
     """Outcome of :func:`solve_mpcc`: ``status`` (module docstring), ``message``, ``objective`` (the
     model's own objective, without penalty terms), ``relaxed_objective`` (what Ipopt minimised last),
     ``delta`` (last δ), ``residual`` (:class:`Residual`), ``iterations`` (Ipopt iterations, all solves),
-    ``trace`` (one row per outer step), ``certificate``, ``seconds`` (wall time), ``last_run``."""
+    ``trace`` (one row per outer step; ``seconds`` the whole step, ``nl_write`` how its ``.nl`` file was made
+    — see :class:`~pyomo_robocop.solve.ipopt.IpoptRun` — and ``nl_write_seconds`` the time for it, NaN on
+    the SolverFactory route), ``certificate``, ``seconds`` (wall time), ``last_run``."""
 
     status: str
     message: str
@@ -210,6 +215,7 @@ def solve_mpcc(
     transform_options: dict[str, Any] | None = None,
     executable: IpoptExecutable | None = None,
     progress: bool | None = None,
+    nl_cache: bool = True,
 ) -> MpccResult:
     """Solve an MPCC by a sequence of relaxed NLPs with decreasing δ (module docstring).
 
@@ -218,7 +224,12 @@ def solve_mpcc(
     relaxation is used).  ``delta0`` first δ (default 1; 0.1 for ``rule="barrier"``); ``tol`` the
     residual tolerance; ``options`` Ipopt options over :data:`DEFAULT_IPOPT`; ``step_options`` an optional
     callable(δ) → dict of Ipopt options for the step at δ (over ``options``); ``progress`` True/False
-    forces/suppresses the per-step line (default: after :data:`PROGRESS_AFTER` seconds).
+    forces/suppresses the per-step line (default: after :data:`PROGRESS_AFTER` seconds); ``nl_cache``
+    writes the ``.nl`` file once and later only its value segments (:mod:`pyomo_robocop.solve.nl_cache`:
+    δ, start point, multipliers; a full write whenever anything else changed) for the relaxations whose
+    δ enters only the rows' bounds (scholtes, scholtes_sum, scholtes_equality); ``False`` — and the other
+    relaxations — write every relaxed step through SolverFactory
+    (:func:`~pyomo_robocop.solve.ipopt.run_ipopt`), and so does the polishing solve.
     Returns an :class:`MpccResult`; the model holds the returned point.
     """
     if not callable(rule) and rule not in RULES:
@@ -245,6 +256,8 @@ def solve_mpcc(
     base = {**DEFAULT_IPOPT, **(options or {})}
     _declare_suffixes(model)
     variables = list(model.component_data_objects(pe.Var, descend_into=True))
+    # where δ enters row bodies or the objective every step would be a full write anyway
+    cache = NlCache(model, exe, record) if nl_cache and record.delta_in_bounds else None
     rows: list[dict[str, Any]] = []
     good: _Point | None = None
     good_delta: float | None = None
@@ -268,6 +281,8 @@ def solve_mpcc(
                 "residual_min": res.min_residual,
                 "residual_product": res.product,
                 "seconds": seconds,
+                "nl_write": run.nl_write,
+                "nl_write_seconds": run.timing.get("nl_write", math.nan),
             }
         )
         elapsed = time.perf_counter() - start
@@ -326,7 +341,7 @@ def solve_mpcc(
                 opts.setdefault(key, value)
             _carry_multipliers(model)
         t0 = time.perf_counter()
-        run = run_ipopt(model, opts, exe)
+        run = cache.solve(opts) if cache is not None else run_ipopt(model, opts, exe)
         seconds = time.perf_counter() - t0
         total_iterations += run.iterations or 0
         last_run = run

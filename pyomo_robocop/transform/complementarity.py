@@ -79,6 +79,7 @@ RELAXATIONS = (
     "elastic_linf",
 )
 PENALTY_RELAXATIONS = ("penalty", "elastic_l1", "elastic_linf")
+DELTA_IN_BOUNDS = ("scholtes", "scholtes_sum", "scholtes_equality")  # rows body - k·δ ≤/= 0
 
 
 class ComplementarityError(ValueError):
@@ -133,6 +134,8 @@ class Relaxation:
     components: list[Any] = field(default_factory=list)  # the deactivated Complementarity components
     bound_changes: list[tuple[Any, str, float | None]] = field(default_factory=list)  # (var, lb/ub, old)
     original_objective: Any = None
+    # δ enters the rows ``block.relax`` only as a constant (so only their bounds in a .nl file) and nothing else
+    delta_in_bounds: bool = False
 
     @property
     def delta(self) -> Any:
@@ -485,6 +488,7 @@ def _relax(model: pe.Block, record: Relaxation, relaxation: str) -> None:
         record.original_objective = original
     else:  # guarded by the ConfigValue domain
         raise ComplementarityError(f"unknown relaxation {relaxation!r}")
+    record.delta_in_bounds = relaxation in DELTA_IN_BOUNDS
     if relaxation in ("elastic_l1", "elastic_linf"):
         _start_slacks(record)
 

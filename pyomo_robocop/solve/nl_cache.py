@@ -1,0 +1,450 @@
+"""Write the ``.nl`` file once per δ loop and afterwards rewrite only its value segments (the "nl cache").
+
+The package's interface to Ipopt is the AMPL executable through ``.nl`` files written by Pyomo's
+SolverFactory; :func:`~pyomo_robocop.solve.ipopt.run_ipopt` is that one-shot path and stays the path of
+every single solve.  Inside the δ loop of :func:`~pyomo_robocop.solve.mpcc.solve_mpcc`, however, two
+relaxed steps differ only in *values*: δ, the primal start, the warm-start suffixes and Ipopt's options.
+SolverFactory's writer walks every expression of the model again at each step (a quarter of a warm step
+on pushing with slipping, seconds per step at tens of thousands of variables), although the expression
+segments of the file come out identical.  So the loop's later steps bypass SolverFactory's *writer*:
+:class:`NlCache` writes the first file with Pyomo's own NL writer in the configuration SolverFactory
+('ipopt') uses on this Pyomo version (the writer's legacy call interface: no scaling, no linear presolve,
+trivial rows kept), keeps the text and the writer's row/column order, and on later solves regenerates the
+segments that hold values, formatted as the writer formats them ("Writing .nl files", D. M. Gay):
+
+* ``S`` export suffixes (``ipopt_zL_in``, ``ipopt_zU_in`` …), ``d`` dual start (suffix ``dual``),
+  ``x`` primal start, ``b`` variable bounds — from the model's current values;
+* ``r`` row bounds — copied, except for the rows of a relaxation whose δ enters them only as a constant
+  (``Relaxation.delta_in_bounds``: scholtes, scholtes_sum, scholtes_equality).  The writer moves a row
+  body's constant into the row's bounds (``r`` holds ``bound - constant``); for those rows the constant
+  is summed again from the body's constant terms (``-δ``, ``-n·δ``) as the writer sums it, without
+  walking the products (a row that is not a sum is walked again with the writer's expression visitor).
+
+What stays Pyomo's: the writer (first write and every fallback), its expression visitor, the ``.sol``
+reader and ``ModelSolutions.load_from`` with the writer's symbol map (values and ``dual`` /
+``ipopt_zL_out`` / ``ipopt_zU_out`` land in the model as on the SolverFactory route), and the command line
+``ipopt file.nl -AMPL key=value …`` with :func:`~pyomo_robocop.solve.ipopt._adapt_options`.
+
+Safety.  A later solve uses the cached text only when a structural fingerprint taken at the cached write
+is unchanged: active blocks, active constraints and objectives (and their expression objects), every
+variable's fixed flag, fixed value and domain, the values of all mutable Params except a δ that enters
+only bounds, named-expression bodies.  Anything else — a variable fixed or unfixed, a component added or
+(de)activated, a δ that enters expression bodies or the objective (fischer_burmeister, kanzow_schwartz,
+penalty, elastic_*: δ is then part of the fingerprint; ``solve_mpcc`` does not use the cache for them), a
+δ row whose bound type changes, an export suffix the cache cannot place — gives a full write, which is
+cached in turn.  A file with external functions, presolve or scaling is never spliced.  Whenever the
+cache is built it is checked by re-rendering the file just written from the model: unless that
+reproduces the writer's text byte for byte, the cache is dropped and the next solve writes in full.
+What ``delta_in_bounds`` records is trusted, not checked: δ appears only in the constant terms of the
+relaxation's own rows (the transformation creates δ for them); a user row or side naming it goes unseen.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from typing import Any
+
+import pyomo.environ as pe
+from pyomo.common.collections import ComponentMap
+from pyomo.common.log import LoggingIntercept
+from pyomo.core.base.suffix import active_import_suffix_generator
+from pyomo.core.expr import SumExpression
+from pyomo.core.expr.numvalue import native_numeric_types
+from pyomo.opt import ReaderFactory, ResultsFormat, SolverResults
+from pyomo.repn.ampl import AMPLRepnVisitor
+from pyomo.repn.plugins.ampl.ampl_ import set_pyomo_amplfunc_env
+from pyomo.repn.plugins.nl_writer import NLWriter
+from pyomo.repn.util import FileDeterminism_to_SortComponents
+from pyomo.solvers.amplfunc_merge import amplfunc_merge
+
+from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
+from pyomo_robocop.solve.ipopt import IpoptRun, _adapt_options, _parse_log, check_model_ready
+
+_INT_FLOAT = (int, float)
+_HEADER_LINES = 10  # the fixed header of a text ("g") .nl file
+
+
+class _Changed(Exception):
+    """Something other than values changed since the cached write: write the whole file."""
+
+
+def _legacy_config(writer: NLWriter) -> Any:
+    """The writer configuration of ``NLWriter.__call__``, the interface SolverFactory('ipopt') writes
+    through (``pyomo/repn/plugins/nl_writer.py``; SolverFactory passes no io_options)."""
+    config = writer.config({})
+    config.scale_model = False
+    config.linear_presolve = False
+    config.skip_trivial_constraints = False
+    return config
+
+
+def _bound_line(lb: Any, ub: Any, const: float | None = None) -> str:
+    """One ``r`` line for a row ``lb ≤ body + const ≤ ub`` (or, with ``const`` None, one ``b`` line for a
+    variable ``lb ≤ v ≤ ub``), as the writer emits it: type code, then the finite bounds."""
+    if const is not None:
+        lb = None if lb is None else lb - const
+        ub = None if ub is None else ub - const
+    if lb == ub:
+        return "3" if lb is None else f"4 {lb!s}"
+    if lb is None:
+        return f"1 {ub!s}"
+    if ub is None:
+        return f"2 {lb!s}"
+    return f"0 {lb!s} {ub!s}"
+
+
+def _skip_lines(text: str, pos: int, n: int) -> int:
+    for _ in range(n):
+        pos = text.index("\n", pos) + 1
+    return pos
+
+
+class _BoundRow:
+    """A row whose constant — and so its ``r`` line — follows δ.
+
+    The writer's constant of a sum is the running sum, in argument order, of its arguments' constants
+    (``AMPLRepn.append``).  The relaxation's products contribute none (``Relaxation.delta_in_bounds``), so
+    the constant is the sum of the constant arguments (``-δ``, ``-n·δ``), evaluated without walking the
+    products; a row whose body is not a sum is walked by the writer's visitor at every write.  The cached
+    write's re-rendering checks the result against the writer's own lines.
+    """
+
+    def __init__(self, index: int, con: Any):
+        self.index, self.con = index, con
+        lb, body, ub = con.to_bounded_expression()
+        constant = all(b is None or b.__class__ in native_numeric_types for b in (lb, ub))
+        self.bounds = con.to_bounded_expression(True)[::2] if constant else None
+        self.terms = None
+        if isinstance(body, SumExpression):
+            self.terms = [
+                a for a in body.args if a.__class__ in native_numeric_types or not a.is_potentially_variable()
+            ]
+
+    def line(self, visitor: AMPLRepnVisitor) -> str:
+        """The row's ``r`` line at the current values."""
+        if self.terms is None:
+            lb, body, ub = self.con.to_bounded_expression(True)
+            return _bound_line(lb, ub, visitor.walk_expression((body, self.con, 0, 1)).const)
+        bounds = self.bounds or self.con.to_bounded_expression(True)[::2]
+        return _bound_line(*bounds, _sum_values(self.terms))
+
+
+def _sum_values(terms: list) -> float:
+    total = 0  # the writer's AMPLRepn starts its constant at 0 and adds in argument order
+    for term in terms:
+        total += term if term.__class__ in native_numeric_types else pe.value(term)
+    return total
+
+
+class NlCache:
+    """One ``.nl`` file for a sequence of solves of ``model`` that differ only in values (module docstring).
+
+    ``executable`` the ipopt to run (default :func:`find_ipopt`); ``relaxation`` the model's
+    :class:`~pyomo_robocop.transform.complementarity.Relaxation` — its δ may change between cached solves
+    when it enters only the rows' bounds.  After each :meth:`solve`, ``last_write`` is ``"full"`` or
+    ``"cached"`` and ``last_reason`` says why a full write was needed.
+    """
+
+    def __init__(
+        self,
+        model: pe.Block,
+        executable: IpoptExecutable | None = None,
+        relaxation: Any = None,
+    ):
+        self.model = model
+        self.executable = executable or find_ipopt()
+        self._writer = NLWriter()
+        self._config = _legacy_config(self._writer)
+        self._sorter = FileDeterminism_to_SortComponents(self._config.file_determinism)
+        self._bound_rows: list[Any] = []
+        self._value_params: set[int] = set()
+        if relaxation is not None and getattr(relaxation, "delta_in_bounds", False):
+            relax = relaxation.block.component("relax")
+            self._bound_rows = list(relax.values()) if relax is not None else []
+            self._value_params = {id(relaxation.delta)}
+        self._cached: dict[str, Any] | None = None
+        self.last_write = ""
+        self.last_reason = "first solve"
+
+    # -- writing ------------------------------------------------------------------------------------------
+    def write(self, path: str) -> float:
+        """Write the model's current ``.nl`` to ``path``, from the cache when only values changed;
+        returns the seconds taken (``last_write`` says how)."""
+        start = time.perf_counter()
+        pieces = None
+        if self._cached is not None:
+            try:
+                now, then = self._fingerprint(), self._cached["fingerprint"]
+                changed = [part for part in now if now[part] != then[part]]
+                if changed:
+                    raise _Changed(f"changed since the cached write: {', '.join(changed)}")
+                pieces = self._render()
+            except _Changed as why:
+                self.last_reason = str(why)
+        if pieces is None:
+            self._full_write(path)
+            self.last_write = "full"
+        else:
+            with open(path, "w", newline="") as fh:
+                fh.writelines(pieces)
+            self.last_write = "cached"
+        return time.perf_counter() - start
+
+    def _full_write(self, path: str) -> None:
+        fingerprint = self._fingerprint()
+        stream = io.StringIO()
+        # the writer's warnings (e.g. suffix keys not in the file) stay quiet, as on the SolverFactory route
+        with LoggingIntercept(io.StringIO(), "pyomo"):
+            info = self._writer.write(self.model, stream, config=self._config)
+        if not info.variables:  # NLWriter.__call__'s own refusal
+            raise ValueError(
+                "No variables appear in the Pyomo model constraints or objective. This is not supported by "
+                "the NL file interface"
+            )
+        set_pyomo_amplfunc_env(info.external_function_libraries)
+        text = stream.getvalue()
+        with open(path, "w", newline="") as fh:
+            fh.write(text)
+        self._symbol_map = self._writer._generate_symbol_map(info)
+        self._cached = None
+        try:
+            self._cache(text, info, fingerprint)
+        except (_Changed, ValueError, IndexError) as why:
+            self._cached = None
+            self.last_reason = f"not cacheable: {why}"
+
+    def _cache(self, text: str, info: Any, fingerprint: dict) -> None:
+        """Keep the static segments of ``text`` and the writer's order; verify by re-rendering."""
+        if info.eliminated_vars or info.scaling is not None or info.external_function_libraries:
+            raise _Changed("presolve, scaling or external functions in the file")
+        header = text.split("\n", _HEADER_LINES)[:_HEADER_LINES]
+        n_vars, n_cons = (int(v) for v in header[1].split()[:2])
+        if int(header[5].split()[1]):
+            raise _Changed("external functions in the file")
+        head_end = _skip_lines(text, 0, _HEADER_LINES)
+        pos = head_end
+        while text.startswith("S", pos):
+            eol = text.index("\n", pos)
+            pos = _skip_lines(text, eol + 1, int(text[pos:eol].split()[1]))
+        s_end = pos
+        x_start = text.index("\nx", s_end - 1) + 1
+        d_start = text.find("\nd", s_end - 1, x_start)
+        expr_end = x_start if d_start < 0 else d_start + 1
+        r_start = _skip_lines(text, x_start + 1, int(text[x_start + 1 : text.index("\n", x_start)]) + 1)
+        b_start = _skip_lines(text, r_start, n_cons + 1)
+        tail_start = _skip_lines(text, b_start, n_vars + 1)
+        if not (text.startswith("r", r_start) and text.startswith("b", b_start)):
+            raise _Changed("unexpected segment order")
+        r_lines = text[r_start:b_start].split("\n")[1:-1]
+        rows = {id(con): i for i, con in enumerate(info.constraints)}
+        bound_rows = [_BoundRow(rows[id(con)], con) for con in self._bound_rows if id(con) in rows]
+        self._cached = {
+            "fingerprint": fingerprint,
+            "variables": info.variables,
+            # suffix keys → (kind: 0 variable, 1 row, 2 objective; index in the file)
+            "place": {
+                id(comp): (kind, i)
+                for kind, comps in enumerate((info.variables, info.constraints, info.objectives))
+                for i, comp in enumerate(comps)
+            },
+            "head": text[:head_end],
+            "expressions": text[s_end:expr_end],
+            "r_lines": r_lines,
+            "bound_rows": bound_rows,
+            "tail": text[tail_start:],
+        }
+        if "".join(self._render()) != text:
+            raise _Changed("re-rendering the first write did not reproduce the writer's file")
+
+    def _visitor(self) -> AMPLRepnVisitor:
+        return AMPLRepnVisitor({}, {}, {}, set(), False, self._config.export_defined_variables, self._sorter)
+
+    # -- value segments -----------------------------------------------------------------------------------
+    def _render(self) -> list[str]:
+        c = self._cached
+        suffixes, dual = self._suffix_segments()
+        return [
+            c["head"],
+            suffixes,
+            c["expressions"],
+            dual,
+            self._x_segment(),
+            self._r_segment(),
+            self._b_segment(),
+            c["tail"],
+        ]
+
+    def _x_segment(self) -> str:
+        values = [v.value for v in self._cached["variables"]]
+        lines = [
+            f"{i} {val if val.__class__ in _INT_FLOAT else float(val)!s}\n"
+            for i, val in enumerate(values)
+            if val is not None
+        ]
+        return f"x{len(lines)}\n" + "".join(lines)
+
+    def _b_segment(self) -> str:
+        return "b\n" + "".join(_bound_line(*v.bounds) + "\n" for v in self._cached["variables"])
+
+    def _r_segment(self) -> str:
+        c = self._cached
+        lines = c["r_lines"]
+        if c["bound_rows"]:
+            lines = list(lines)
+            visitor = self._visitor()
+            for row in c["bound_rows"]:
+                line = row.line(visitor)
+                if line[0] != lines[row.index][0]:
+                    raise _Changed(f"the bound type of {row.con.name} changed")
+                lines[row.index] = line
+        return "r\n" + "\n".join(lines) + ("\n" if lines else "")
+
+    def _suffix_segments(self) -> tuple[str, str]:
+        """(``S`` segments, ``d`` segment) from the export suffixes, in the writer's order."""
+        merged: dict[str, list] = {}
+        blocks = list(self.model.block_data_objects(active=True, descend_into=True, sort=self._sorter))
+        for block in reversed(blocks):  # higher-level suffixes override lower ones, as in the writer
+            for suffix in block.component_objects(pe.Suffix, active=True, descend_into=False, sort=self._sorter):
+                if suffix.export_enabled() and suffix:
+                    merged.setdefault(suffix.local_name, []).append(suffix)
+        s_parts, dual = [], ""
+        for name, suffixes in merged.items():
+            types = {suffix.datatype for suffix in suffixes}
+            values = suffixes[0] if len(suffixes) == 1 else ComponentMap()
+            if len(suffixes) > 1:
+                for suffix in suffixes:
+                    values.update(suffix)
+            fields = self._place(values)
+            if name == "dual":
+                if fields[1]:
+                    dual = f"d{len(fields[1])}\n" + "".join(f"{i} {fields[1][i]!s}\n" for i in sorted(fields[1]))
+                continue
+            if len(types) != 1 or next(iter(types)) not in (pe.Suffix.FLOAT, pe.Suffix.INT):
+                raise _Changed(f"export suffix {name!r} has no single numeric datatype")
+            flag = 4 if next(iter(types)) == pe.Suffix.FLOAT else 0
+            for kind, vals in enumerate(fields):
+                if vals:
+                    s_parts.append(f"S{kind | flag} {len(vals)} {name}\n")
+                    s_parts.append("".join(f"{i} {vals[i]!s}\n" for i in sorted(vals)))
+        return "".join(s_parts), dual
+
+    def _place(self, values: ComponentMap) -> tuple[dict, dict, dict, dict]:
+        """Suffix values by (variable, row, objective, problem) index; keys not in the file are skipped,
+        as the writer skips them (with a warning)."""
+        place = self._cached["place"]
+        out: tuple[dict, dict, dict, dict] = ({}, {}, {}, {})
+        for comp, val in values.items():
+            if val.__class__ not in _INT_FLOAT:
+                if isinstance(val, dict):
+                    raise _Changed("a suffix value is a dict")
+                val = float(val)
+            hit = place.get(id(comp))
+            if hit is not None:
+                out[hit[0]][hit[1]] = val
+            else:
+                if comp is self.model:
+                    out[3][0] = val
+                elif getattr(comp, "ctype", None) in (pe.Var, pe.Constraint, pe.Objective) and comp.is_indexed():
+                    raise _Changed("a suffix holds an indexed component")
+        return out
+
+    def _fingerprint(self) -> dict[str, tuple]:
+        """What must not change for the cached file to stay valid (module docstring), by part."""
+        m = self.model
+        blocks = tuple(id(b) for b in m.block_data_objects(active=True, descend_into=True))
+        rows = tuple((id(c), id(c.expr)) for c in m.component_data_objects(pe.Constraint, active=True))
+        objectives = tuple(
+            (id(o), id(o.args[0]), o.sense) for o in m.component_data_objects(pe.Objective, active=True)
+        )
+        variables = tuple(
+            (id(v), v.fixed, v.value if v.fixed else None, id(v.domain))
+            for v in m.component_data_objects(pe.Var, descend_into=True)
+        )
+        params = tuple(
+            (id(p), p.value)
+            for comp in m.component_objects(pe.Param, descend_into=True)
+            if comp.mutable
+            for p in comp.values()
+            if id(p) not in self._value_params
+        )
+        expressions = tuple(
+            (id(e), id(e.args[0])) for e in m.component_data_objects(pe.Expression, descend_into=True)
+        )
+        return {
+            "active blocks": blocks,
+            "active constraints": rows,
+            "active objectives": objectives,
+            "variables (fixed, fixed value, domain)": variables,
+            "mutable Param values": params,
+            "named expressions": expressions,
+        }
+
+    # -- solving ------------------------------------------------------------------------------------------
+    def solve(self, options: dict[str, Any] | None = None) -> IpoptRun:
+        """Solve the model as :func:`~pyomo_robocop.solve.ipopt.run_ipopt` does, writing the ``.nl`` from the
+        cache when only values changed.  Returns the :class:`IpoptRun`; ``timing["nl_write"]`` the seconds
+        spent on the file and ``nl_write`` how it was made."""
+        check_model_ready(self.model)
+        exe = self.executable
+        workdir = tempfile.mkdtemp(prefix="robocop-nlcache-")
+        start = time.perf_counter()
+        try:
+            nl = os.path.join(workdir, "model.nl")
+            seconds = self.write(nl)
+            opts = _adapt_options(options or {}, exe, workdir)
+            run = self._run(nl, opts, exe)
+        finally:
+            shutil.rmtree(workdir, ignore_errors=True)
+        run.timing["nl_write"] = seconds
+        run.timing["solve_total"] = time.perf_counter() - start
+        run.nl_write = self.last_write
+        return run
+
+    def _run(self, nl: str, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRun:
+        """``ipopt model.nl -AMPL key=value …`` as SolverFactory('ipopt') builds it; the ``.sol`` loaded."""
+        cmd = [exe.path, nl, "-AMPL", *(f"{key}={value}" for key, value in opts.items())]
+        env = os.environ.copy()
+        amplfunc = amplfunc_merge(env)
+        if amplfunc:
+            env["AMPLFUNC"] = amplfunc
+        try:
+            proc = subprocess.run(
+                cmd, check=False, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+            )
+        except OSError as err:
+            return IpoptRun("error", f"ipopt run failed: {err}", None, None, {}, "", exe.path)
+        log = proc.stdout
+        if proc.returncode != 0:
+            tail = " | ".join(log.strip().splitlines()[-2:])
+            message = f"ipopt run failed: {exe.path} exited with code {proc.returncode}"
+            return IpoptRun("error", message + (f": {tail}" if tail else ""), None, None, {}, log, exe.path)
+        status, message, iterations, timing = _parse_log(log)
+        objective = None
+        sol = nl[: -len(".nl")] + ".sol"
+        if os.path.exists(sol):
+            self._load(sol)
+            active = list(self.model.component_data_objects(pe.Objective, active=True))
+            objective = float(pe.value(active[0])) if active else None
+        return IpoptRun(status, message, iterations, objective, timing, log, exe.path)
+
+    def _load(self, sol: str) -> None:
+        """Read the ``.sol`` with Pyomo's reader and load it as the SolverFactory route does."""
+        model = self.model
+        names = [name for name, _ in active_import_suffix_generator(model)]
+        results = ReaderFactory(ResultsFormat.sol)(sol, res=SolverResults(), suffixes=names)
+        results.solver.error_rc = 0
+        if len(results.solution) == 0:
+            return
+        if not hasattr(model, "solutions"):  # a sub-block: Block.write adds the same
+            from pyomo.core.base.PyomoModel import ModelSolutions
+
+            model.solutions = ModelSolutions(model)
+        results._smap = self._symbol_map
+        # Pyomo warns when loading a non-optimal point; the status already says what happened
+        with LoggingIntercept(io.StringIO(), "pyomo.core"):
+            model.solutions.load_from(results)
