@@ -9,6 +9,9 @@ Typical use::
 """
 
 import pyomo_robocop.transform  # noqa: F401  (registers the robocop.* transformations)
+
+# ``solve`` is the subpackage itself, callable as prc.solve(tr, options) (pyomo_robocop/solve/__init__.py)
+from pyomo_robocop import solve
 from pyomo_robocop.learned import DenseNetwork, GaussianProcess
 from pyomo_robocop.model import Mode, ModeError, ModeTranscription, Transcription, transcribe, transcribe_modes
 from pyomo_robocop.ocp import OCP
@@ -19,7 +22,6 @@ from pyomo_robocop.solve import (
     ModelNotReadyError,
     find_ipopt,
     run_ipopt,
-    solve,
     solve_mpcc,
     solve_ocp_mpcc,
 )

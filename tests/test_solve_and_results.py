@@ -109,3 +109,14 @@ def test_any_ipopt_option_reaches_either_version(ipopt):
     assert res.objective == pytest.approx(19.88562742, rel=1e-8)
     res = prc.solve(prc.transcribe(InvertedPendulum()), {"max_wall_time": 1e3, "max_iter": 2})
     assert res.status == "max_iterations" and res.iterations == 2
+
+
+def test_solve_is_both_the_call_and_the_subpackage(ipopt):
+    # prc.solve(tr) is the one-shot solve, and the dotted import of a solve submodule still works
+    import pyomo_robocop.solve.mpcc as mpcc  # failed while prc.solve was a function hiding the subpackage
+
+    assert prc.solve.mpcc is mpcc and prc.solve.solve_mpcc is mpcc.solve_mpcc
+    res = prc.solve(prc.transcribe(InvertedPendulum(T=20)), options={"tol": 1e-6})
+    assert res.status == "optimal"
+    direct = prc.solve.solve(prc.transcribe(InvertedPendulum(T=20)), options={"tol": 1e-6})
+    assert res.objective == pytest.approx(direct.objective, rel=1e-12)
