@@ -68,7 +68,8 @@ RECIPE=${ROBOCOP_IPOPT_RECIPE:-full}
 [[ $RECIPE == full || $RECIPE == driver ]] ||
     { echo "[ipopt] ROBOCOP_IPOPT_RECIPE must be 'full' or 'driver', not '$RECIPE'" >&2; exit 2; }
 # Recipe 2's executable, per release; bump the revision when recipe 2 changes.
-CACHE_ROOT=${ROBOCOP_CACHE_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/pyomo-robocop}
+# (without a HOME, e.g. in some containers, it stays in the clone)
+CACHE_ROOT=${ROBOCOP_CACHE_DIR:-${XDG_CACHE_HOME:-${HOME:-$WORK}/.cache}/pyomo-robocop}
 
 # Print the "Ipopt X.Y.Z ..." line of executable $1, or fail.  3.11 knows
 # only -v; 3.14 knows -v and --version.
