@@ -19,7 +19,8 @@ quantity divided by its target's reference, ``goal`` the ratio to reach):
   elements; ``ratio`` = seconds per element at 5000 over seconds per element at 250 (1.0 = linear);
   independent of the executable, run once.
 
-The candidate executable (e.g. recipe 2 of ``scripts/provision_ipopt.sh``: Ipopt 3.11.9 on MUMPS 5.7) is
+The candidate executable (e.g. recipe 3 of ``scripts/provision_ipopt.sh``, ``ROBOCOP_IPOPT_RECIPE=driver``:
+the AMPL driver on Debian 12's libipopt with MUMPS 5.5.1, against the default recipe 2 on MUMPS 5.7) is
 given by path; without one only the baseline rows are written.  Wall-clock numbers on a shared machine:
 compare the two executables' rows of one run, not rows of different runs.
 """
