@@ -154,11 +154,11 @@ def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRu
             results = solver.solve(model, options=opts, load_solutions=False, tee=True)
     except (ApplicationError, RuntimeError, OSError) as err:  # non-zero exit, crash, missing .sol
         log = output.getvalue()
-        tail = " | ".join(log.strip().splitlines()[-2:])
+        message = failure_message(f"ipopt run failed: {err}", log)
         log += pyomo_log.getvalue()
         return IpoptRun(
             "error",
-            f"ipopt run failed: {err}" + (f": {tail}" if tail else ""),
+            message,
             None,
             None,
             {"solve_total": time.perf_counter() - start},
@@ -173,7 +173,18 @@ def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRu
         # Pyomo warns when loading a non-optimal point; our status already says what happened
         with LoggingIntercept(io.StringIO(), "pyomo.core"):
             model.solutions.load_from(results)
-        active = list(model.component_data_objects(pe.Objective, active=True))
-        objective = float(pe.value(active[0])) if active else None
+        objective = active_objective(model)
     timing["solve_total"] = time.perf_counter() - start
     return IpoptRun(status, message, iterations, objective, timing, log, exe.path, "solverfactory")
+
+
+def failure_message(reason: str, log: str) -> str:
+    """``reason`` and the last two lines of Ipopt's output (what it said before failing)."""
+    tail = " | ".join(log.strip().splitlines()[-2:])
+    return reason + (f": {tail}" if tail else "")
+
+
+def active_objective(model: pe.Block) -> float | None:
+    """Value of the model's active objective at its current point (None if it has none)."""
+    active = list(model.component_data_objects(pe.Objective, active=True))
+    return float(pe.value(active[0])) if active else None

@@ -63,7 +63,14 @@ from pyomo.repn.util import FileDeterminism_to_SortComponents
 from pyomo.solvers.amplfunc_merge import amplfunc_merge
 
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
-from pyomo_robocop.solve.ipopt import IpoptRun, _adapt_options, _parse_log, check_model_ready
+from pyomo_robocop.solve.ipopt import (
+    IpoptRun,
+    _adapt_options,
+    _parse_log,
+    active_objective,
+    check_model_ready,
+    failure_message,
+)
 
 _INT_FLOAT = (int, float)
 _HEADER_LINES = 10  # the fixed header of a text ("g") .nl file
@@ -420,16 +427,14 @@ class NlCache:
             return IpoptRun("error", f"ipopt run failed: {err}", None, None, {}, "", exe.path)
         log = proc.stdout
         if proc.returncode != 0:
-            tail = " | ".join(log.strip().splitlines()[-2:])
-            message = f"ipopt run failed: {exe.path} exited with code {proc.returncode}"
-            return IpoptRun("error", message + (f": {tail}" if tail else ""), None, None, {}, log, exe.path)
+            message = failure_message(f"ipopt run failed: {exe.path} exited with code {proc.returncode}", log)
+            return IpoptRun("error", message, None, None, {}, log, exe.path)
         status, message, iterations, timing = _parse_log(log)
         objective = None
         sol = nl[: -len(".nl")] + ".sol"
         if os.path.exists(sol):
             self._load(sol)
-            active = list(self.model.component_data_objects(pe.Objective, active=True))
-            objective = float(pe.value(active[0])) if active else None
+            objective = active_objective(self.model)
         return IpoptRun(status, message, iterations, objective, timing, log, exe.path)
 
     def _load(self, sol: str) -> None:
