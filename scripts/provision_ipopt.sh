@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Provision an Ipopt AMPL executable for pyomo_robocop and install it as
 # VENV/bin/ipopt (Pyomo's SolverFactory('ipopt') runs it on .nl files).
+# Every driver this script compiles (recipes 2 and 3) publishes Ipopt's
+# barrier parameter to the AMPL function library VENV/bin/robocop_asl.so,
+# built with it from scripts/ipopt_driver/ (pyomo_robocop/solve/in_run.py).
 #
 # Usage: scripts/provision_ipopt.sh VENV_DIR
 #
 # Policy, in order:
-#   1. $ROBOCOP_IPOPT, a working VENV/bin/ipopt, or an ipopt on PATH (outside
-#      VENV/bin) is used as it is: report it and stop.
+#   1. $ROBOCOP_IPOPT, a working VENV/bin/ipopt (with robocop_asl.so beside
+#      it, unless it is a link to a system ipopt), or an ipopt on PATH
+#      (outside VENV/bin) is used as it is: report it and stop.
 #   2. On Debian 12 (bookworm) or 13 (trixie), unless
 #      ROBOCOP_IPOPT_RECIPE=driver: build Ipopt 3.11.9 whole from Debian's
 #      coinor-ipopt source (bookworm), static, against a sequential MUMPS
@@ -55,6 +59,8 @@ REPO_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd -P)
 WORK=$REPO_ROOT/.local/ipopt
 SRC=$WORK/src/coinor-ipopt   # unpacked Debian source of coinor-ipopt 3.11.9
 AMPL_DRIVER_SRC=$SRC/Ipopt/src/Apps/AmplSolver
+DRIVER_PATCH_DIR=$REPO_ROOT/scripts/ipopt_driver  # our TNLP subclass and AMPL function library
+FUNCLIB=$VENV_BIN/robocop_asl.so                  # installed beside the executable
 BUILD=$WORK/build
 APTDIR=$WORK/apt             # private apt config/state for bookworm
 PREFIX=$WORK/bookworm-root   # bookworm .debs unpacked here (trixie only)
@@ -168,7 +174,12 @@ fetch_source() {
     dpkg-source -q --no-check -x "$WORK"/src/coinor-ipopt_*.dsc "$SRC" >/dev/null
 }
 
-# Compile the AMPL driver (ampl_ipopt.cpp + AmplTNLP.cpp) into $BUILD/ipopt.
+# Compile the AMPL driver (ampl_ipopt.cpp + AmplTNLP.cpp) into $BUILD/ipopt,
+# and the AMPL function library $BUILD/robocop_asl.so.  The driver's TNLP is
+# RobocopAmplTNLP (scripts/ipopt_driver/robocop_tnlp.hpp): AmplTNLP that, when
+# ROBOCOP_DELTA_RULE is set, keeps a relaxation value following Ipopt's
+# barrier parameter and exports it as robocop_delta_value, which the
+# library's AMPL function robocop_delta returns to the .nl expressions.
 # $1: directory with the installed Ipopt 3.11 headers (or, for recipe 2, the
 # build tree's config headers); the rest: extra linker flags.  The
 # source-tree headers come after $1, so the installed headers, which match
@@ -191,12 +202,24 @@ compile_driver() {
 #define COIN_IPOPT_CHECKLEVEL 0
 #define COIN_IPOPT_VERBOSITY 0
 EOF
+    # ampl_ipopt.cpp with its one "new AmplTNLP(" made "new RobocopAmplTNLP("
+    { echo '#include "robocop_tnlp.hpp"'; sed 's/new AmplTNLP(/new RobocopAmplTNLP(/' \
+        "$AMPL_DRIVER_SRC/ampl_ipopt.cpp"; } >"$BUILD/ampl_ipopt_robocop.cpp"
+    if [[ $(grep -c 'new RobocopAmplTNLP(' "$BUILD/ampl_ipopt_robocop.cpp") != 1 ]]; then
+        echo "[ipopt] ampl_ipopt.cpp does not create its AmplTNLP in one place; cannot patch it" >&2
+        return 1
+    fi
     log "compiling the AMPL driver"
     g++ -O2 "${DRIVER_CPPFLAGS[@]}" -include "$BUILD/robocop_ipopt_config.h" \
         -I"$coin_inc" -I"$ipopt_src/Common" -I"$ipopt_src/LinAlg" \
         -I"$ipopt_src/LinAlg/TMatrices" -I/usr/include/ampl-netlib-solvers \
-        "$AMPL_DRIVER_SRC/ampl_ipopt.cpp" "$AMPL_DRIVER_SRC/AmplTNLP.cpp" \
-        -o "$BUILD/ipopt.new" "${DRIVER_LIBIPOPT[@]}" "$@" -lamplsolver -ldl
+        -I"$AMPL_DRIVER_SRC" -I"$DRIVER_PATCH_DIR" \
+        "$BUILD/ampl_ipopt_robocop.cpp" "$AMPL_DRIVER_SRC/AmplTNLP.cpp" \
+        -o "$BUILD/ipopt.new" "${DRIVER_LIBIPOPT[@]}" "$@" -lamplsolver -ldl \
+        -Wl,--export-dynamic-symbol=robocop_delta_value
+    gcc -O2 -fPIC -shared -I/usr/include/ampl-netlib-solvers "$DRIVER_PATCH_DIR/robocop_delta.c" \
+        -o "$BUILD/robocop_asl.so.new" -lm
+    mv "$BUILD/robocop_asl.so.new" "$BUILD/robocop_asl.so"
     if ldd "$BUILD/ipopt.new" | grep 'not found'; then
         echo "[ipopt] the driver has unresolved libraries" >&2
         return 1
@@ -309,16 +332,18 @@ build_full() {
 install_driver() {
     rm -f "$TARGET"
     install -m 755 "$BUILD/ipopt" "$TARGET"
+    install -m 644 "$BUILD/robocop_asl.so" "$FUNCLIB"
 }
 
 # Copy recipe 2's executable from the cache into $BUILD if it runs here
 # (its shared libraries are system packages; install them if missing).
 reuse_cached() {
-    [[ -x $CACHED ]] || return 1
+    [[ -x $CACHED && -f ${CACHED%/*}/robocop_asl.so ]] || return 1
     apt_install libblas3 liblapack3 libgfortran5 libamplsolver0 || return 1
     ipopt_version "$CACHED" >/dev/null || return 1
     mkdir -p "$BUILD"
     cp "$CACHED" "$BUILD/ipopt"
+    cp "${CACHED%/*}/robocop_asl.so" "$BUILD/robocop_asl.so"
     echo full >"$RECIPE_STAMP"
 }
 
@@ -404,6 +429,9 @@ full_recipe_pending() {
 if [[ -x $TARGET ]] && version=$(ipopt_version "$TARGET"); then
     if full_recipe_pending; then
         log "$TARGET ($version) uses Debian 12's MUMPS 5.5; rebuilding with MUMPS 5.7 (recipe 2)"
+    elif [[ ! -L $TARGET && ! -f $FUNCLIB ]]; then
+        # one of our builds from before the barrier-parameter callback (a symlink is a system ipopt)
+        log "$TARGET ($version) has no $(basename "$FUNCLIB") beside it; rebuilding"
     else
         log "$TARGET already works: $version"
         exit 0
@@ -426,9 +454,11 @@ case $codename in
         [[ $RECIPE != full || -f $FULL_FAILED ]] || want_full=1
         ;;
 esac
-CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r1/ipopt
+# (the key also holds a digest of our driver patch and function library, so editing them rebuilds)
+patch_digest=$(cat "$DRIVER_PATCH_DIR"/robocop_tnlp.hpp "$DRIVER_PATCH_DIR"/robocop_delta.c | sha256sum | cut -c1-12)
+CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r2-$patch_digest/ipopt
 # a driver without a stamp predates recipe 2
-if [[ -x $BUILD/ipopt ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
+if [[ -x $BUILD/ipopt && -f $BUILD/robocop_asl.so ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
     [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "${want_full:+full}${want_full:-driver}" ]]; then
     # Built earlier (for another venv) and still runs on this system.
     log "reusing the driver built earlier in $BUILD ($(cat "$RECIPE_STAMP" 2>/dev/null || echo 'recipe unknown'))"
@@ -444,7 +474,8 @@ else
             install_driver
             # the build trees (~150 MB) are not needed once the driver is linked
             rm -rf "$FULL"
-            if mkdir -p "$(dirname "$CACHED")" && cp "$BUILD/ipopt" "$CACHED.new" && mv "$CACHED.new" "$CACHED"; then
+            if mkdir -p "$(dirname "$CACHED")" && cp "$BUILD/robocop_asl.so" "${CACHED%/*}/robocop_asl.so" &&
+                cp "$BUILD/ipopt" "$CACHED.new" && mv "$CACHED.new" "$CACHED"; then
                 log "cached the executable as $CACHED"
             else
                 log "could not write the cache $CACHED (not needed: $TARGET is installed)"
