@@ -16,3 +16,14 @@ def ipopt():
     from pyomo_robocop import find_ipopt
 
     return find_ipopt()
+
+
+@pytest.fixture(scope="session")
+def in_run_ipopt(ipopt):
+    """The executable, when it can run δ following μ inside one solve (ours, from scripts/provision_ipopt.sh);
+    tests of the reference's compladapt = 1 numbers skip with another one (the outer emulation ends elsewhere)."""
+    from pyomo_robocop.solve.in_run import delta_library
+
+    if delta_library(ipopt) is None:
+        pytest.skip(f"{ipopt.path} cannot follow the barrier parameter inside a run (not built by make)")
+    return ipopt

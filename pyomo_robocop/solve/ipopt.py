@@ -69,6 +69,14 @@ class IpoptRun:
     def success(self) -> bool:
         return self.status == "optimal"
 
+    @property
+    def ipopt_objective(self) -> float | None:
+        """The unscaled objective Ipopt printed for its last iterate (None if it printed none).  It can differ
+        from ``objective``, which is evaluated at the returned point: Ipopt projects that point back into the
+        variable bounds that ``bound_relax_factor`` loosened (``honor_original_bounds``)."""
+        found = re.search(r"Objective\.+:\s*\S+\s+(\S+)", self.log)
+        return float(found.group(1)) if found else None
+
 
 def check_model_ready(model: pe.Block) -> None:
     """Raise :class:`ModelNotReadyError` when active complementarity conditions remain in ``model``."""
@@ -127,24 +135,26 @@ def run_ipopt(
     model: pe.Block,
     options: dict[str, Any] | None = None,
     executable: IpoptExecutable | None = None,
+    evaluate_objective: bool = True,
 ) -> IpoptRun:
     """Solve ``model`` (its active objective and constraints) with the ipopt executable.
 
     ``options`` are Ipopt options passed through (e.g. ``{"tol": 1e-6}``).  Suffix components declared on
     the model (``dual``, ``ipopt_zL_in`` …) are exchanged as Pyomo does for any ASL solver.  The model's
     variables hold Ipopt's final point afterwards whenever Ipopt returned one (also for non-optimal exits,
-    so the point can be inspected).
+    so the point can be inspected).  ``evaluate_objective=False`` leaves ``objective`` None instead of
+    evaluating the active objective in Python (e.g. while it calls an AMPL function only Ipopt can evaluate).
     """
     check_model_ready(model)
     exe = executable or find_ipopt()
     workdir = tempfile.mkdtemp(prefix="robocop-ipopt-")
     try:
-        return _run(model, _adapt_options(options or {}, exe, workdir), exe)
+        return _run(model, _adapt_options(options or {}, exe, workdir), exe, evaluate_objective)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRun:
+def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable, evaluate_objective: bool = True) -> IpoptRun:
     solver = pe.SolverFactory("ipopt", executable=exe.path)
     output, pyomo_log = io.StringIO(), io.StringIO()
     start = time.perf_counter()
@@ -173,7 +183,7 @@ def _run(model: pe.Block, opts: dict[str, Any], exe: IpoptExecutable) -> IpoptRu
         # Pyomo warns when loading a non-optimal point; our status already says what happened
         with LoggingIntercept(io.StringIO(), "pyomo.core"):
             model.solutions.load_from(results)
-        objective = active_objective(model)
+        objective = active_objective(model) if evaluate_objective else None
     timing["solve_total"] = time.perf_counter() - start
     return IpoptRun(status, message, iterations, objective, timing, log, exe.path, "solverfactory")
 

@@ -24,7 +24,15 @@ scholtes_equality) the ``.nl`` file is written once and later steps rewrite only
 ``"barrier"`` — the replacement for PyRoboCOP's ``compladapt=1`` (δ following Ipopt's barrier parameter
 inside one run, which the AMPL executable cannot do): an outer sequence of solves that applies Ipopt's
 own monotone barrier update to δ, δ ← max(δ_min, min(0.2δ, δ^1.5)), with ``mu_init = δ`` and a full
-warm start at each step, starting from δ0 = 0.1 (the reference's first value) down to the floor.
+warm start at each step, starting from δ0 = 0.1 (the reference's first value) down to the floor;
+``"barrier_in_run"`` — the reference's rule itself, in one Ipopt run: δ ← ``delta_scale``·max(``delta_min``,
+min(δ, μ)) at every objective, constraint, Jacobian and Hessian evaluation (``delta_on_objective=False``:
+not at objective evaluations, as PyRoboCOP's ADOL-C path, spec §3.3), μ from Ipopt's last intermediate
+callback, from δ = ``delta0`` (default 1) and μ = ``mu_init`` (0.1); needs the executable
+``scripts/provision_ipopt.sh`` builds
+(:mod:`pyomo_robocop.solve.in_run`).  Its status is ``optimal`` when Ipopt converged and the residual is
+≤ ``tol``, ``relaxed`` when only the relaxed problem is solved, ``failed`` when Ipopt failed (no back-off: it
+is one run; the model gets its start point back).  ``MpccResult.delta_path`` shows δ's path.
 
 At the end a :class:`Certificate`: the residual, the biactive pairs (both sides ≤ ``biactive_tol``) and,
 from an optional *polishing* solve (``polish=True``: the relaxation switched off, each pair's smaller side
@@ -46,6 +54,7 @@ import pyomo.environ as pe
 from pyomo.core.base.constraint import ConstraintData
 
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
+from pyomo_robocop.solve.in_run import DeltaRule, delta_environment, live_delta, read_delta_log, require_library
 from pyomo_robocop.solve.ipopt import IpoptRun, run_ipopt
 from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.transform.complementarity import (
@@ -57,7 +66,7 @@ from pyomo_robocop.transform.complementarity import (
     measure,
 )
 
-RULES = ("linear", "superlinear", "barrier")
+RULES = ("linear", "superlinear", "barrier", "barrier_in_run")
 STOPS = ("residual", "delta_floor")
 OK_STATUSES = ("optimal", "acceptable")
 PROGRESS_AFTER = 3.0  # seconds: print a line per outer step once the loop has run this long
@@ -93,7 +102,8 @@ class MpccResult:
     ``delta`` (last δ), ``residual`` (:class:`Residual`), ``iterations`` (Ipopt iterations, all solves),
     ``trace`` (one row per outer step; ``seconds`` the whole step, ``nl_write`` how its ``.nl`` file was made
     — see :class:`~pyomo_robocop.solve.ipopt.IpoptRun` — and ``nl_write_seconds`` the time for it, NaN on
-    the SolverFactory route), ``certificate``, ``seconds`` (wall time), ``last_run``."""
+    the SolverFactory route), ``certificate``, ``seconds`` (wall time), ``last_run``, ``delta_path`` (for
+    ``rule="barrier_in_run"``: each change of δ inside the run — Ipopt iteration, μ, δ)."""
 
     status: str
     message: str
@@ -106,6 +116,7 @@ class MpccResult:
     certificate: Certificate
     seconds: float
     last_run: IpoptRun | None = None
+    delta_path: pd.DataFrame | None = None  # rule="barrier_in_run": δ's changes inside the run
 
     @property
     def success(self) -> bool:
@@ -202,6 +213,8 @@ def solve_mpcc(
     kappa: float = 0.1,
     theta: float = 1.5,
     delta_min: float = 1e-16,
+    delta_scale: float = 1.0,
+    delta_on_objective: bool = True,
     tol: float = 1e-8,
     stop: str = "residual",
     max_outer: int = 40,
@@ -257,7 +270,9 @@ def solve_mpcc(
     _declare_suffixes(model)
     variables = list(model.component_data_objects(pe.Var, descend_into=True))
     # where δ enters row bodies or the objective every step would be a full write anyway
-    cache = NlCache(model, exe, record) if nl_cache and record.delta_in_bounds else None
+    in_run = rule == "barrier_in_run"
+    library = require_library(exe) if in_run else None
+    cache = NlCache(model, exe, record) if nl_cache and record.delta_in_bounds and not in_run else None
     rows: list[dict[str, Any]] = []
     good: _Point | None = None
     good_delta: float | None = None
@@ -323,72 +338,107 @@ def solve_mpcc(
         return False
 
     step = 0
-    while True:
-        if step >= max_outer:
-            status, message = "max_outer_iterations", f"stopped after {max_outer} outer steps"
-            break
-        if max_time is not None and time.perf_counter() - start > max_time:
-            status, message = "time_limit", f"stopped after {time.perf_counter() - start:.1f} s > max_time"
-            break
-        record.delta.set_value(delta)
+    delta_path = None
+    if in_run:
         opts = dict(base)
         if step_options is not None:
             opts.update(step_options(delta))
-        if good is not None or rule == "barrier":
-            opts.setdefault("mu_init", min(0.1, max(1e-9, mu_init_factor * delta)))
-        if good is not None:
-            for key, value in WARM_START.items():
-                opts.setdefault(key, value)
-            _carry_multipliers(model)
+        in_rule = DeltaRule(delta_scale, delta_min, delta, float(opts.get("mu_init", 0.1)), delta_on_objective)
         t0 = time.perf_counter()
-        run = cache.solve(opts) if cache is not None else run_ipopt(model, opts, exe)
+        with delta_environment(in_rule) as log_path, live_delta(record, library):
+            run = run_ipopt(model, opts, exe, evaluate_objective=False)
+            delta_path = read_delta_log(log_path)
         seconds = time.perf_counter() - t0
+        # the Param holds δ of the last evaluation, so the relaxed objective evaluates as Ipopt's did
+        if len(delta_path):
+            record.delta.set_value(float(delta_path["delta"].iloc[-1]))
         total_iterations += run.iterations or 0
         last_run = run
         res = measure(record)
-        step += 1
-        log_step(step, "relaxed", run, res, seconds)
+        step = 1
+        log_step(step, "in_run", run, res, seconds)
         if run.status not in OK_STATUSES:
-            reason = f"Ipopt: {run.status} ({run.message}) at delta={delta:.3e}"
-            if good is None:
-                _restore(model, variables, initial)
-                status, message = "failed", f"the first relaxed problem failed: {reason}"
-                break
-            if backoffs >= max_backoffs:
-                _restore(model, variables, good)
-                record.delta.set_value(good_delta)
-                status = "failed"
-                message = f"{reason}; {backoffs} back-offs from delta={good_delta:.3e} failed too"
-                break
-            backoffs += 1
-            _restore(model, variables, good)
-            delta = math.sqrt(good_delta * delta)  # half the step, on a log scale
-            continue
-        good, good_delta = _save(model, variables, delta), delta
-        history.append(res.value)
-        if stop == "residual" and res <= tol:
-            status = "optimal" if run.status == "optimal" else run.status
-            message = f"residual {res.value:.2e} <= tol {tol:.1e} at delta={delta:.3e}"
-            break
-        if stop == "delta_floor" and delta <= delta_min * (1 + 1e-12):
+            _restore(model, variables, initial)
+            status = "failed"
+            message = f"Ipopt: {run.status} ({run.message}) with delta following mu inside the run"
+        else:
+            good, good_delta = _save(model, variables, record.delta.value), record.delta.value
             ok = res <= tol and run.status == "optimal"
             status = "optimal" if ok else "relaxed"
             message = (
-                f"relaxed problem solved at the delta floor {delta:.3e}; residual {res.value:.2e} "
-                f"{'<=' if ok else '>'} tol {tol:.1e}"
+                f"one run with delta following mu, last delta {record.delta.value:.3e}; residual "
+                f"{res.value:.2e} {'<=' if ok else '>'} tol {tol:.1e}"
             )
-            break
-        if stop == "residual" and delta <= delta_min * (1 + 1e-12):
-            status, message = "delta_floor", f"delta reached {delta_min:.1e}, residual {res.value:.2e} > tol"
-            break
-        # the measured residual stalls where Ipopt's own feasibility tolerance, not δ, bounds the products
-        stalled = len(history) >= 3 and history[-1] > 0.5 * history[-3]
-        if stop == "residual" and polish and stalled and not polish_tried:
-            polish_tried = True
-            if attempt_polish(res):
-                status, message = "optimal", f"residual stalled at {res.value:.2e}; polishing solve reached tol"
+    else:
+        while True:
+            if step >= max_outer:
+                status, message = "max_outer_iterations", f"stopped after {max_outer} outer steps"
                 break
-        delta = max(delta_min, next_delta(delta, rule, kappa, theta))
+            if max_time is not None and time.perf_counter() - start > max_time:
+                status, message = "time_limit", f"stopped after {time.perf_counter() - start:.1f} s > max_time"
+                break
+            record.delta.set_value(delta)
+            opts = dict(base)
+            if step_options is not None:
+                opts.update(step_options(delta))
+            if good is not None or rule == "barrier":
+                opts.setdefault("mu_init", min(0.1, max(1e-9, mu_init_factor * delta)))
+            if good is not None:
+                for key, value in WARM_START.items():
+                    opts.setdefault(key, value)
+                _carry_multipliers(model)
+            t0 = time.perf_counter()
+            run = cache.solve(opts) if cache is not None else run_ipopt(model, opts, exe)
+            seconds = time.perf_counter() - t0
+            total_iterations += run.iterations or 0
+            last_run = run
+            res = measure(record)
+            step += 1
+            log_step(step, "relaxed", run, res, seconds)
+            if run.status not in OK_STATUSES:
+                reason = f"Ipopt: {run.status} ({run.message}) at delta={delta:.3e}"
+                if good is None:
+                    _restore(model, variables, initial)
+                    status, message = "failed", f"the first relaxed problem failed: {reason}"
+                    break
+                if backoffs >= max_backoffs:
+                    _restore(model, variables, good)
+                    record.delta.set_value(good_delta)
+                    status = "failed"
+                    message = f"{reason}; {backoffs} back-offs from delta={good_delta:.3e} failed too"
+                    break
+                backoffs += 1
+                _restore(model, variables, good)
+                delta = math.sqrt(good_delta * delta)  # half the step, on a log scale
+                continue
+            good, good_delta = _save(model, variables, delta), delta
+            history.append(res.value)
+            if stop == "residual" and res <= tol:
+                status = "optimal" if run.status == "optimal" else run.status
+                message = f"residual {res.value:.2e} <= tol {tol:.1e} at delta={delta:.3e}"
+                break
+            if stop == "delta_floor" and delta <= delta_min * (1 + 1e-12):
+                ok = res <= tol and run.status == "optimal"
+                status = "optimal" if ok else "relaxed"
+                message = (
+                    f"relaxed problem solved at the delta floor {delta:.3e}; residual {res.value:.2e} "
+                    f"{'<=' if ok else '>'} tol {tol:.1e}"
+                )
+                break
+            if stop == "residual" and delta <= delta_min * (1 + 1e-12):
+                status, message = "delta_floor", f"delta reached {delta_min:.1e}, residual {res.value:.2e} > tol"
+                break
+            # the measured residual stalls where Ipopt's own feasibility tolerance, not δ, bounds the products
+            stalled = len(history) >= 3 and history[-1] > 0.5 * history[-3]
+            if stop == "residual" and polish and stalled and not polish_tried:
+                polish_tried = True
+                if attempt_polish(res):
+                    status, message = (
+                        "optimal",
+                        f"residual stalled at {res.value:.2e}; polishing solve reached tol",
+                    )
+                    break
+            delta = max(delta_min, next_delta(delta, rule, kappa, theta))
 
     # no polishing solve once the time budget is spent
     if (
@@ -422,7 +472,52 @@ def solve_mpcc(
         certificate,
         time.perf_counter() - start,
         last_run,
+        delta_path,
     )
+
+
+def compladapt_loop(
+    scale: float = 1.0,
+    floor: float = 1e-6,
+    executable: IpoptExecutable | None = None,
+    on_objective: bool = True,
+) -> dict:
+    """:func:`solve_mpcc` keywords for PyRoboCOP's ``compladapt = 1``: relaxation value
+    δ = ``scale``·max(``floor``, min(δ, μ)), one run to Ipopt's own end.
+
+    With an executable that can follow μ inside the run (:func:`~pyomo_robocop.solve.in_run.delta_library`:
+    the one ``scripts/provision_ipopt.sh`` builds) that is ``rule="barrier_in_run"`` — the reference's rule
+    itself, applied at every objective, constraint, Jacobian and Hessian evaluation: so it reproduces every
+    compladapt = 1 value of spec Appendix A (pushing with slipping to 1.2e-10, 155 iterations against 156;
+    without the objective evaluations, ``on_objective=False``, that run ends at 10.6047).  Otherwise the
+    outer-sequence emulation ``rule="barrier"``, applied to δ/``scale``, from
+    ``scale``·0.1 down to ``scale``·``floor`` with ``mu_init`` = δ/``scale``, which ends elsewhere on
+    nonconvex problems (module docstring).  ``scale`` is PyRoboCOP's α on our δ (1 for compl 0 and 2;
+    n_cc for compl 1 with :func:`solve_ocp_mpcc`'s ``scholtes_sum``, whose right-hand side n_group·δ is then
+    the reference's n_cc²·max(floor, μ)); ``on_objective`` as ``delta_on_objective`` of :func:`solve_mpcc`.
+    """
+    from pyomo_robocop.solve.in_run import delta_library
+
+    if delta_library(executable or find_ipopt()) is not None:
+        return {
+            "rule": "barrier_in_run",
+            "delta_scale": scale,
+            "delta_min": floor,
+            "delta0": 1.0,
+            "delta_on_objective": on_objective,
+        }
+
+    def rule(delta: float) -> float:
+        d = delta / scale
+        return scale * max(floor, min(0.2 * d, d**1.5))
+
+    return {
+        "rule": rule if scale != 1.0 else "barrier",
+        "delta0": 0.1 * scale,
+        "delta_min": floor * scale,
+        "stop": "delta_floor",
+        "mu_init_factor": 1.0 / scale,
+    }
 
 
 def _biactive(res: Residual, tol: float) -> list[str]:
@@ -529,7 +624,7 @@ def solve_ocp_mpcc(
     its element width h_t (PyRoboCOP's ``compl=2`` term h_t·Σφ/δ).  ``loop`` goes to :func:`solve_mpcc`.
     Returns a :class:`~pyomo_robocop.results.Result`: status ``"optimal"`` only when Ipopt converged and
     the residual is ≤ ``tol``; ``Result.info`` holds ``mpcc`` (the :class:`MpccResult`), ``trace``,
-    ``certificate``, ``residual``, ``delta`` and ``relaxation``.
+    ``certificate``, ``residual``, ``delta``, ``relaxation`` and ``rule`` (its name, or "callable").
     """
     from pyomo_robocop.results.result import Result
 
@@ -549,6 +644,7 @@ def solve_ocp_mpcc(
         pe.TransformationFactory("robocop.complementarity").apply_to(model, relaxation=relaxation, **transform)
     elif get_relaxation(model) is None:
         pe.TransformationFactory("robocop.complementarity").apply_to(model, relaxation=relaxation)
+    rule = loop.get("rule", "linear")
     out = solve_mpcc(model, relaxation, options=options, executable=executable, **loop)
     timing = {**tr.timing, "solve_total": out.seconds}
     info = {
@@ -558,6 +654,7 @@ def solve_ocp_mpcc(
         "residual": out.residual.value,
         "delta": out.delta,
         "relaxation": get_relaxation(model).relaxation,
+        "rule": rule if isinstance(rule, str) else "callable",
         "relaxed_objective": out.relaxed_objective,
         "scheme": tr.scheme,
         "ncolloc": tr.ncolloc,

@@ -44,10 +44,13 @@ objective unit for a product of size δ:
 ``elastic_linf``       ``G·H ≤ ζ``, ``ζ ≥ 0``, objective ``+ ζ / δ`` (ℓ∞ elastic mode, one slack)
 =====================  ==========================================================================
 
-The paper's (iii)/(iv) — δ following Ipopt's barrier parameter inside one run — need a callback the
-AMPL executable does not offer; :func:`pyomo_robocop.solve.mpcc.solve_mpcc` replaces them by an outer
-sequence of solves (``rule="barrier"``, see there).  With several collocation points every pair present
-in the model is relaxed where it is (the transcription itself refuses n_cc > 0 with ncolloc > 1).
+The paper's (iii)/(iv) — δ following Ipopt's barrier parameter inside one run — need the barrier parameter
+during the run, which a stock AMPL executable does not give out: :func:`pyomo_robocop.solve.mpcc.solve_mpcc`
+runs them in one solve with the executable ``make`` builds (``rule="barrier_in_run"``: the Param δ is
+replaced for that solve by an AMPL function of Ipopt's μ, :mod:`pyomo_robocop.solve.in_run`), or replaces
+them by an outer sequence of solves (``rule="barrier"``) with another executable.  With several
+collocation points every pair present in the model is relaxed where it is (the transcription itself
+refuses n_cc > 0 with ncolloc > 1).
 ``delta`` is a mutable Param: it enters the rows as a constant, so changing it rewrites only the bounds
 of the relaxed rows (the penalty forms carry ``1/δ`` as an objective coefficient).
 """

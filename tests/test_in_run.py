@@ -1,0 +1,185 @@
+"""δ following Ipopt's barrier parameter inside one run (rule="barrier_in_run", pyomo_robocop.solve.in_run).
+
+Hand-written Pyomo MPCCs, not built by this package; the δ path the AMPL function library logs is checked
+against the rule δ ← α·max(floor, min(δ, μ)) and against Ipopt's own monotone μ schedule.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+
+import pyomo.environ as pe
+import pytest
+from pyomo.core.expr import identify_mutable_parameters
+from pyomo.mpec import Complementarity, complements
+
+from pyomo_robocop.solve.executable import IpoptExecutable
+from pyomo_robocop.solve.in_run import (
+    DeltaRule,
+    InRunUnavailableError,
+    delta_environment,
+    delta_library,
+    live_delta,
+    require_library,
+)
+from pyomo_robocop.solve.ipopt import run_ipopt
+from pyomo_robocop.solve.mpcc import compladapt_loop, solve_mpcc
+from pyomo_robocop.transform.complementarity import get_relaxation
+
+
+def corner_mpcc(n: int = 3) -> pe.ConcreteModel:
+    """min Σ (x_i - 1)² + (y_i - 1)² with 0 ≤ x_i ⊥ y_i ≥ 0: two local minima (1, 0), (0, 1) per pair, J = n."""
+    m = pe.ConcreteModel()
+    m.i = pe.RangeSet(n)
+    m.x = pe.Var(m.i, bounds=(0, None), initialize=lambda m, i: 0.5 + 0.1 * i)
+    m.y = pe.Var(m.i, bounds=(0, None), initialize=0.3)
+    m.cc = Complementarity(m.i, rule=lambda m, i: complements(m.x[i] >= 0, m.y[i] >= 0))
+    m.obj = pe.Objective(expr=sum((m.x[i] - 1) ** 2 + (m.y[i] - 1) ** 2 for i in m.i))
+    return m
+
+
+def assert_follows_rule(path, rule: DeltaRule) -> None:
+    """Every logged δ is α·max(floor, min(previous δ, μ)) of the μ logged with it."""
+    previous = rule.start
+    for mu, delta in zip(path["mu"], path["delta"]):
+        assert delta == pytest.approx(rule.scale * max(rule.floor, min(previous, mu)), rel=1e-15)
+        previous = delta
+
+
+@pytest.mark.parametrize("relaxation", ["scholtes", "scholtes_sum", "penalty", "fischer_burmeister"])
+def test_one_run_follows_mu_to_the_floor(in_run_ipopt, relaxation):
+    m = corner_mpcc()
+    out = solve_mpcc(
+        m,
+        relaxation,
+        rule="barrier_in_run",
+        delta_min=1e-6,
+        polish=False,
+        options={"tol": 1e-6},
+        transform_options={"group_by": "all"} if relaxation == "scholtes_sum" else None,
+        delta_on_objective=relaxation == "penalty",
+    )
+    # optimal only when the measured residual is within tol; the rows leave products up to ~δ = 1e-6
+    assert out.status == ("optimal" if out.residual <= 1e-8 else "relaxed"), out.message
+    assert len(out.trace) == 1 and out.trace["kind"].iloc[0] == "in_run"
+    path = out.delta_path
+    assert path["iteration"].iloc[0] == -1  # the first evaluation, before Ipopt's first callback
+    assert path["delta"].iloc[0] == pytest.approx(0.1)  # min(δ0 = 1, μ0 = 0.1)
+    assert path["delta"].is_monotonic_decreasing and len(path) >= 3
+    assert_follows_rule(path, DeltaRule(1.0, 1e-6, 1.0, 0.1))
+    assert out.delta == pytest.approx(path["delta"].iloc[-1])
+    # the rows end on the floor (Ipopt's tol needs μ ≤ 1e-6); the penalty solves exactly earlier
+    assert out.delta <= (2e-4 if relaxation == "penalty" else 2e-6)
+    assert out.objective == pytest.approx(3.0, abs=1e-2)
+    assert out.residual.product <= 1e-5
+
+
+def test_scale_and_start_enter_the_rule(in_run_ipopt):
+    m = corner_mpcc()
+    out = solve_mpcc(
+        m,
+        "scholtes",
+        rule="barrier_in_run",
+        delta0=0.05,
+        delta_scale=3.0,
+        delta_min=1e-5,
+        polish=False,
+        options={"tol": 1e-6, "mu_init": 0.2},
+    )
+    path = out.delta_path
+    # α = 3 on the stored value: the first value is 3·max(1e-5, min(0.05, μ0 = mu_init = 0.2))
+    assert path["delta"].iloc[0] == pytest.approx(0.15)
+    assert_follows_rule(path, DeltaRule(3.0, 1e-5, 0.05, 0.2))
+    assert out.delta == pytest.approx(3.0 * max(1e-5, path["mu"].iloc[-1]))
+
+
+def test_the_model_is_restored_after_the_run(in_run_ipopt):
+    m = corner_mpcc()
+    out = solve_mpcc(m, "penalty", rule="barrier_in_run", delta_min=1e-6, polish=False, options={"tol": 1e-6})
+    record = get_relaxation(m)
+    b = record.block
+    assert b.component("in_run_tick") is None and b.component("in_run_function") is None
+    objective = b.objective
+    assert any(p is record.delta for p in identify_mutable_parameters(objective.expr))
+    # evaluable in Python again: with δ at its last value the penalised objective is Ipopt's
+    assert record.delta.value == pytest.approx(out.delta)
+    assert pe.value(objective) == pytest.approx(out.relaxed_objective)
+    # and the same model solves with the outer loop afterwards
+    again = solve_mpcc(m, "penalty", polish=True)
+    assert again.status == "optimal", again.message
+
+
+def test_the_function_refuses_to_run_outside_ipopt(in_run_ipopt):
+    m = corner_mpcc(1)
+    pe.TransformationFactory("robocop.complementarity").apply_to(m, relaxation="scholtes")
+    record = get_relaxation(m)
+    with delta_environment(DeltaRule()), live_delta(record, delta_library(in_run_ipopt)):
+        row = record.block.relax[0]
+        # no μ in this process: ASL would report the function's message; Pyomo ignores it, so the value is NaN
+        assert math.isnan(pe.value(row.body))
+
+
+def test_the_driver_refuses_a_bad_rule(in_run_ipopt, monkeypatch):
+    m = corner_mpcc(1)
+    pe.TransformationFactory("robocop.complementarity").apply_to(m, relaxation="scholtes")
+    monkeypatch.setenv("ROBOCOP_DELTA_RULE", "1.0 -2")
+    with live_delta(get_relaxation(m), delta_library(in_run_ipopt)):
+        run = run_ipopt(m, {}, in_run_ipopt, evaluate_objective=False)
+    assert run.status == "error"
+    assert "ROBOCOP_DELTA_RULE" in run.message
+
+
+def test_without_a_rule_the_driver_is_plain_ampl_tnlp(in_run_ipopt):
+    """The executable solves ordinary models exactly as before: no rule, no δ; a live call then fails."""
+    m = corner_mpcc(1)
+    pe.TransformationFactory("robocop.complementarity").apply_to(m, relaxation="scholtes")
+    with live_delta(get_relaxation(m), delta_library(in_run_ipopt)):
+        run = run_ipopt(m, {}, in_run_ipopt, evaluate_objective=False)
+    assert run.status != "optimal"
+
+
+def test_an_infeasible_relaxed_problem_fails_with_the_reason(in_run_ipopt):
+    m = corner_mpcc(1)
+    m.x[1].setub(1.0)
+    m.y[1].setub(1.0)
+    m.both = pe.Constraint(expr=m.x[1] + m.y[1] >= 3)
+    start = (m.x[1].value, m.y[1].value)
+    out = solve_mpcc(m, "scholtes", rule="barrier_in_run", polish=False)
+    assert out.status == "failed"
+    assert "infeasible" in out.message and "inside the run" in out.message
+    assert (m.x[1].value, m.y[1].value) == start  # the start point back
+
+
+def test_an_iteration_limit_is_not_optimal(in_run_ipopt):
+    m = corner_mpcc()
+    out = solve_mpcc(m, "scholtes", rule="barrier_in_run", polish=False, options={"max_iter": 3})
+    assert out.status == "failed"
+    assert "max_iterations" in out.message
+
+
+def test_an_executable_without_the_library_is_refused(in_run_ipopt, tmp_path):
+    copy = tmp_path / "ipopt"
+    shutil.copy2(in_run_ipopt.path, copy)
+    other = IpoptExecutable(str(copy), "test", in_run_ipopt.version, in_run_ipopt.banner)
+    assert delta_library(other) is None
+    with pytest.raises(InRunUnavailableError, match="robocop_asl.so"):
+        require_library(other)
+    with pytest.raises(InRunUnavailableError):
+        solve_mpcc(corner_mpcc(), rule="barrier_in_run", executable=other)
+    # compladapt_loop falls back to the outer emulation for it, scaled like the in-run rule
+    loop = compladapt_loop(scale=2.0, floor=1e-6, executable=other)
+    assert loop["delta0"] == pytest.approx(0.2) and loop["delta_min"] == pytest.approx(2e-6)
+    assert loop["rule"](0.2) == pytest.approx(2 * min(0.2 * 0.1, 0.1**1.5))
+    out = solve_mpcc(corner_mpcc(), "scholtes_sum", executable=other, polish=False, **loop)
+    assert out.status == "relaxed" and math.isclose(out.delta, 2e-6)
+    assert compladapt_loop(executable=in_run_ipopt)["rule"] == "barrier_in_run"
+
+
+def test_bad_rule_values_are_refused():
+    with pytest.raises(ValueError, match="scale > 0"):
+        DeltaRule(scale=0.0)
+    with pytest.raises(ValueError, match="mu0"):
+        DeltaRule(mu0=-1.0)
+    with pytest.raises(ValueError, match="floor"):
+        DeltaRule(floor=-1e-6)
