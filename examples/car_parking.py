@@ -18,9 +18,10 @@ collocation point, with ε_ij = 0.02 and smoothing ε = 0.01 (the reference's ε
 Each scene is solved twice and both objectives are printed:
 
 * reference settings — PyRoboCOP ``compl = 0`` (φ ≤ δ per pair) with δ following Ipopt's barrier
-  parameter down to 1e-6 (``compladapt = 1``), replaced with the AMPL executable by the outer sequence
-  ``rule="barrier"`` of :func:`pyomo_robocop.solve.mpcc.solve_ocp_mpcc` from δ = 0.1 to the floor 1e-6,
-  Ipopt tol 1e-6;
+  parameter down to 1e-6 (``compladapt = 1``) inside one run (``rule="barrier_in_run"``,
+  :func:`pyomo_robocop.solve.mpcc.compladapt_loop`; with an executable that cannot, the outer sequence
+  ``rule="barrier"`` from δ = 0.1 to the floor 1e-6), Ipopt tol 1e-6 and its default bound_relax_factor
+  1e-8;
 * our default loop — ``scholtes`` per pair, δ from 1 by κ = 0.1 until the measured residual is ≤ 1e-8.
 
 Then the true polytope distances (numpy, independent of the block) at every collocation point and at 10
@@ -163,20 +164,13 @@ def transcribe_with_objects(problem, **collision):
 
 def solve_reference(problem, **collision):
     """The reference's settings (module docstring); returns (Result, tr, record)."""
-    from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
+    from pyomo_robocop.solve.mpcc import compladapt_loop, solve_ocp_mpcc
 
     collision.setdefault("start", "zeros")  # the reference starts its collision variables at 0
     tr, record = transcribe_with_objects(problem, **collision)
-    res = solve_ocp_mpcc(
-        tr,
-        "scholtes",
-        delta0=0.1,
-        rule="barrier",
-        delta_min=1e-6,
-        stop="delta_floor",
-        polish=False,
-        options={"tol": 1e-6},
-    )
+    # tol 1e-6 as the reference main; bound_relax_factor 1e-8 is Ipopt's default, which the reference keeps
+    options = {"tol": 1e-6, "bound_relax_factor": 1e-8}
+    res = solve_ocp_mpcc(tr, "scholtes", polish=False, options=options, **compladapt_loop(floor=1e-6))
     return res, tr, record
 
 

@@ -16,9 +16,12 @@ Two solves are run and printed:
 
 * the reference's settings (main_pendulum_softwalls_colloc.py: explicit Euler, ``compl = 2`` penalty
   h_t·Σ y0 y2 + y1 y3 over δ with ``autodiff = 0``, so the weight 1/δ is live and follows Ipopt's barrier
-  parameter down to 1e-6) — with the executable an outer sequence of warm-started penalty solves,
-  δ ← max(1e-6, min(0.2 δ, δ^1.5)) from 0.1 with ``mu_init`` = δ, Ipopt tol 1e-6 (``rule="barrier"``);
-  its objective is the penalised one Ipopt minimised, as the reference prints it;
+  parameter down to 1e-6) — in one run (``rule="barrier_in_run"``, see
+  :func:`pyomo_robocop.solve.mpcc.compladapt_loop`; with an executable that cannot, an outer sequence of
+  warm-started penalty solves δ ← max(1e-6, min(0.2 δ, δ^1.5)) from 0.1 with ``mu_init`` = δ), Ipopt tol
+  1e-6; the value compared with the reference is the penalised objective Ipopt prints at its last iterate
+  (before it projects the point back into the bounds that bound_relax_factor loosened), as the reference
+  prints it;
 * our default loop: ``scholtes`` per pair, δ from 1 by κ = 0.1, until the measured residual is ≤ 1e-8.
 
 The reference optimum has an artefact (spec §6.2): in the last element a wall force y0 ≈ 2.44 at zero gap
@@ -92,18 +95,21 @@ def solve_reference(options: dict | None = None, **kw):
     """Reference settings (module docstring); returns the pyomo_robocop Result (``objective`` is the
     model's own J, ``info["relaxed_objective"]`` J plus the penalty, the value the reference prints)."""
     import pyomo_robocop as prc
+    from pyomo_robocop.solve.mpcc import compladapt_loop
 
     tr = prc.transcribe(PendulumSoftWalls(), roots="explicit", ncolloc=1)
     return prc.solve_ocp_mpcc(
         tr,
         "penalty",
-        rule="barrier",
-        delta_min=1e-6,
-        stop="delta_floor",
         polish=False,
         options={**REFERENCE_OPTIONS, **(options or {})},
-        **kw,
+        **{**compladapt_loop(floor=1e-6), **kw},
     )
+
+
+def reported_objective(res) -> float:
+    """J + penalty as Ipopt printed it for its last iterate (what the reference prints)."""
+    return res.info["mpcc"].last_run.ipopt_objective
 
 
 def solve_default(**kw):
@@ -117,13 +123,15 @@ def solve_default(**kw):
 def main(argv: Sequence[str] | None = None):
     """Solve with the reference's settings and with the default loop; print both; returns both Results."""
     ref = solve_reference()
-    print("reference settings (penalty h·Σφ/δ, delta following the barrier schedule to 1e-6):")
+    how = "inside one run" if ref.info["rule"] == "barrier_in_run" else "as an outer sequence of solves"
+    print(f"reference settings (penalty h·Σφ/δ, delta following the barrier parameter to 1e-6 {how}):")
     print(ref.summary())
-    penalised = ref.info["relaxed_objective"]
+    penalised = reported_objective(ref)
     rel = abs(penalised / REFERENCE["objective"] - 1)
     print(
-        f"J + penalty {penalised:.10g} (reference {REFERENCE['objective']:.10g}, relative difference {rel:.1e}); "
-        f"residual {ref.info['residual']:.2e}"
+        f"J + penalty as Ipopt prints it {penalised:.10g} (reference {REFERENCE['objective']:.10g}, relative "
+        f"difference {rel:.1e}); at the returned point {ref.info['relaxed_objective']:.10g}; residual "
+        f"{ref.info['residual']:.2e}; final state {np.round(ref.final_state, 5)}"
     )
     ours = solve_default()
     print("\ndefault loop (scholtes per pair, delta x0.1 until residual <= 1e-8):")

@@ -14,10 +14,10 @@ Two solves are printed:
 
 * reference settings — PyRoboCOP ``compl = 1`` (Σ φ over *all* 18 pairs of an element ≤ n_cc²·δ_ref, our
   ``scholtes_sum`` grouped by element with δ = n_cc·δ_ref) and δ following Ipopt's barrier parameter to the
-  floor δ_ref = 1e-6 (the outer-sequence replacement of ``compladapt = 1``), the reference's zero start of
+  floor δ_ref = 1e-6 inside one run (``compladapt = 1``; see pushing_slipping), the reference's zero start of
   the collision variables, Ipopt tol 1e-6 and Ipopt's default ``bound_relax_factor`` 1e-8, which the
-  reference keeps (our loop's default is 0): with 0 the same sequence ends at another local optimum,
-  J = 4.8146; with 1e-8 at J = 4.9612686 (rel. diff 4.8e-6, 484 iterations against the reference's 466);
+  reference keeps (our loop's default is 0): J = 4.961304147 (rel. diff 2.3e-6, 486 iterations against the
+  reference's 466; the outer-sequence emulation: 4.9612686 with 1e-8, another local optimum 4.8146 with 0);
 * our default loop — ``scholtes`` per pair from δ = 1 by κ = 0.1 to a measured residual ≤ 1e-8, collision
   variables started at the projection (closest points of the initial guess).
 
@@ -78,10 +78,7 @@ def solve_reference(problem=None, **collision):
     tr, record = transcribe_with_objects(problem or PushingObstacles(), **collision)
     n = problem.n_cc if problem else 2
     n += record.n_complementarity // len(record.points)  # pairs per element after augmentation (18)
-    # Ipopt's default bound_relax_factor, which the reference mains keep (our loop's default is 0)
-    res = solve_reference_settings(
-        tr, n, options={"bound_relax_factor": 1e-8}, transform_options={"group_by": element_of(tr)}
-    )
+    res = solve_reference_settings(tr, n, transform_options={"group_by": element_of(tr)})
     return res, tr, record
 
 

@@ -16,10 +16,16 @@ reference's look-ahead p_y = hl (x3 + dt (y2 - y3)) with dt = 0.1.
 Two solves are run and printed:
 
 * the reference's settings: ``compl = 1`` (the per-element sum Σ φ ≤ n_cc²·δ_ref, i.e. our
-  ``scholtes_sum`` with δ = n_cc·δ_ref) with δ following Ipopt's barrier parameter down to its floor
-  1e-6 — reproduced with the executable as an outer sequence of warm-started solves (δ_ref ← max(1e-6,
-  min(0.2 δ_ref, δ_ref^1.5)) from 0.1, ``mu_init`` = δ_ref), Ipopt tol 1e-6;
+  ``scholtes_sum`` with δ = n_cc·δ_ref) with δ_ref following Ipopt's barrier parameter down to its floor
+  1e-6 inside one run (``rule="barrier_in_run"``, :func:`pyomo_robocop.solve.mpcc.compladapt_loop`; with an
+  executable that cannot, the outer sequence of warm-started solves δ_ref ← max(1e-6, min(0.2 δ_ref,
+  δ_ref^1.5)) from 0.1 with ``mu_init`` = δ_ref), Ipopt tol 1e-6 and its default bound_relax_factor 1e-8;
 * our default loop: ``scholtes`` per pair, δ from 1 by κ = 0.1, until the measured residual is ≤ 1e-8.
+
+Measured (Ipopt 3.11.9 with MUMPS 5.7.3 or 5.5.1 alike): the reference settings end at J = 10.596523269
+(rel. diff 1.2e-10 to the reference's 10.59652327), final x3 = 0.447607927 (0.44760793), 155 iterations
+(156); the default loop at J = 10.6546 (optimal, residual ≤ 1e-8, S-stationary), a nearby local optimum of
+the exact MPCC.
 
 Run from the repository root: ``python examples/pushing_slipping.py [--goal 0 0.5]``.
 """
@@ -109,33 +115,21 @@ class PlanarPusherSlipping:
         c[5] = y[1] - (self.mu * fn - ft)
 
 
-def reference_rule(n_cc: int):
-    """PyRoboCOP's compladapt = 1 as an outer sequence: δ_ref ← max(1e-6, min(0.2 δ_ref, δ_ref^1.5)),
-    expressed on our δ = n_cc·δ_ref (scholtes_sum normalisation)."""
-
-    def rule(delta: float) -> float:
-        d = delta / n_cc
-        return n_cc * max(1e-6, min(0.2 * d, d**1.5))
-
-    return rule
+# the reference mains set tol only; 1e-8 is Ipopt's default bound_relax_factor (our loop's default is 0)
+REFERENCE_OPTIONS = {"tol": 1e-6, "bound_relax_factor": 1e-8}
 
 
 def solve_reference_settings(tr, n_pairs: int, options: dict | None = None, **kw):
     """PyRoboCOP's compl = 1 with δ following μ (module docstring) on a transcription with ``n_pairs``
-    complementarity pairs per element; ``options`` are added to Ipopt's tol 1e-6, ``kw`` go to the loop."""
-    from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
+    complementarity pairs per element; ``options`` go over REFERENCE_OPTIONS, ``kw`` to the loop."""
+    from pyomo_robocop.solve.mpcc import compladapt_loop, solve_ocp_mpcc
 
     return solve_ocp_mpcc(
         tr,
         "scholtes_sum",
-        delta0=n_pairs * 0.1,
-        rule=reference_rule(n_pairs),
-        delta_min=n_pairs * 1e-6,
-        stop="delta_floor",
-        mu_init_factor=1.0 / n_pairs,
         polish=False,
-        options={"tol": 1e-6, **(options or {})},
-        **kw,
+        options={**REFERENCE_OPTIONS, **(options or {})},
+        **{**compladapt_loop(scale=n_pairs, floor=1e-6), **kw},
     )
 
 
@@ -166,7 +160,8 @@ def main(argv: Sequence[str] | None = None):
     goal = tuple(args.goal)
 
     ref = solve_reference(goal)
-    print("reference settings (scholtes_sum, delta following the barrier schedule to its floor):")
+    how = "inside one run" if ref.info["rule"] == "barrier_in_run" else "as an outer sequence of solves"
+    print(f"reference settings (scholtes_sum, delta following the barrier parameter {how}):")
     print(ref.summary())
     print(f"complementarity residual {ref.info['residual']:.2e}, final delta {ref.info['delta']:.1e}")
     if goal == (0.0, 0.0) and ref.objective is not None:

@@ -10,9 +10,10 @@ v_i ⊥ w_i), everything else unbounded, guess 0, Radau K = 1.
 
 Settings of the reference mains: ``compl = 0`` (``scholtes`` per pair) with
 
-* ``compladapt = 1`` (examples 1–4): δ following Ipopt's barrier parameter to its floor 1e-6 — with the
-  executable an outer sequence of warm-started solves δ ← max(1e-6, min(0.2 δ, δ^1.5)) from 0.1 with
-  ``mu_init`` = δ (``rule="barrier"``);
+* ``compladapt = 1`` (examples 1–4): δ following Ipopt's barrier parameter to its floor 1e-6 inside one
+  run (``rule="barrier_in_run"``, :func:`pyomo_robocop.solve.mpcc.compladapt_loop`; with an executable that
+  cannot, an outer sequence of warm-started solves δ ← max(1e-6, min(0.2 δ, δ^1.5)) from 0.1 with
+  ``mu_init`` = δ);
 * ``compladapt = 0`` (examples 6, 7): one solve at the fixed δ = 1e-4;
 
 Ipopt tol 1e-6 in both.  Our default loop (δ from 1 by κ = 0.1 to a measured residual ≤ 1e-8) is run too.
@@ -155,10 +156,11 @@ class VBPExample:
 def solve_reference(number: int, T: int | None = None, options: dict | None = None, **kw):
     """The reference main's settings (module docstring); returns the pyomo_robocop Result."""
     import pyomo_robocop as prc
+    from pyomo_robocop.solve.mpcc import compladapt_loop
 
     tr = prc.transcribe(VBPExample(number, T), roots="radau", ncolloc=1)
     if EXAMPLES[number].compladapt:
-        loop = {"rule": "barrier", "delta_min": 1e-6}
+        loop = compladapt_loop(floor=1e-6)
     else:
         loop = {"delta0": 1e-4, "delta_min": 1e-4}  # one solve at the fixed δ, Ipopt's default mu_init
     return prc.solve_ocp_mpcc(

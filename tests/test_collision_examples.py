@@ -1,7 +1,9 @@
 """Collision-avoidance examples end to end: car parking (spec §6.6, §6.7) and pushing among obstacles (§6.9).
 
 Objectives are asserted at rel 1e-4 against the reference (spec Appendix A's advice for MPCC optima reached
-on another solver path; measured: car one 4.6e-5, car two 1e-9, pushing 4.8e-6).  Distances are the *true*
+on another solver path).  Measured with δ following μ inside one run, as the reference: car one 6.0e-8, car
+two 1.8e-11, pushing 2.3e-6 (with the outer-sequence emulation of an executable that cannot: 4.6e-5, 1e-9,
+4.8e-6).  Distances are the *true*
 polytope distances (numpy, independent of the blocks) at every collocation point:
 
 * runs under the reference settings end at the δ floor 1e-6 with the relaxation still active (α·ν ≤ 1e-6
@@ -122,8 +124,8 @@ def test_pushing_default_loop_keeps_distance(pushing_default):
 
 def test_pushing_reference_settings_objective(pushing_reference):
     res, _, _ = pushing_reference
-    # measured: J = 4.961268555 (rel. 4.8e-6) with Ipopt's bound_relax_factor 1e-8 as in the reference
-    # (with 0: J = 4.8146, another local optimum)
+    # measured: J = 4.961304147 (rel. 2.3e-6, 486 iterations against 466) in one run with δ following μ and
+    # Ipopt's bound_relax_factor 1e-8, as the reference (the outer emulation: 4.961268555; with 0: 4.8146)
     assert res.objective == pytest.approx(PUSH_REF["objective"], rel=PUSH_REF["objective_rel_tol"])
-    # measured -5.816e-5 against -5.78e-5: the same point, not only the same objective
+    # measured -5.809e-5 against -5.78e-5: the same point, not only the same objective
     assert res.final_state[3] == pytest.approx(PUSH_REF["final_x3"], abs=1e-6)

@@ -23,11 +23,30 @@ def test_pushing_slipping_default_loop_is_optimal_with_small_residual():
     assert res.final_state[2] == pytest.approx(3.14159265, abs=1e-7)
 
 
-@pytest.mark.xfail(
-    reason="reference-settings sequence ends at J = 10.6401 (rel. diff 4.1e-3), another local "
-    "optimum than the reference's single-run path (10.59652327); not yet reproduced",
-    strict=True,
-)
-def test_pushing_slipping_reference_settings_objective():
-    res = pushing_slipping.solve_reference()
+@pytest.fixture(scope="module")
+def slipping_reference(in_run_ipopt):
+    return pushing_slipping.solve_reference()
+
+
+def test_pushing_slipping_reference_settings_run(slipping_reference):
+    """The reference's compl = 1 with δ following μ inside one run: what it must reach whatever the optimum."""
+    res = slipping_reference
+    assert res.info["rule"] == "barrier_in_run"
+    assert res.status == "relaxed", res.message  # the relaxed problem solved, δ on its floor
+    n_cc = pushing_slipping.PlanarPusherSlipping().n_cc
+    path = res.info["mpcc"].delta_path
+    assert path["delta"].iloc[0] == pytest.approx(n_cc * 0.1)  # δ_ref = min(1, μ0 = 0.1) before any callback
+    assert res.info["delta"] == pytest.approx(n_cc * 1e-6)  # δ_ref on the floor 1e-6 (α = n_cc)
+    # each element's Σ φ ≤ n_cc·δ = n_cc²·1e-6 (+ Ipopt's bound relaxation 1e-8), so each product is too
+    assert res.info["mpcc"].residual.product <= n_cc**2 * 1e-6 + 1e-8
+    assert res.final_state[2] == pytest.approx(3.14159265, abs=1e-7)
+
+
+def test_pushing_slipping_reference_settings_objective(slipping_reference):
+    """Spec §6.8 / Appendix A: J = 10.59652327, final x3 = 0.44760793, 156 iterations.  Measured: rel. diff
+    1.2e-10, x3 = 0.447607927, 155 iterations (δ applied at objective evaluations too; without them the run
+    ends at another local optimum, J = 10.6047, x3 = 3.7e-6)."""
+    res = slipping_reference
     assert res.objective == pytest.approx(pushing_slipping.REFERENCE["objective"], rel=1e-4)
+    assert res.final_state[3] == pytest.approx(pushing_slipping.REFERENCE["final_x3"], abs=1e-4)
+    assert res.iterations == pytest.approx(pushing_slipping.REFERENCE["iterations"], rel=0.05)

@@ -2,11 +2,10 @@
 
 Tolerances.  The reference values are the spec's (Ipopt 3.11.9 + MUMPS, tol 1e-6).  Where the reference
 makes a single Ipopt solve at a fixed δ (VBP 6, 7: ``compladapt = 0``) our NLP is the same and Ipopt
-takes the same path: measured |ΔJ|/J ≤ 1e-9, so J is asserted at rel 1e-7 and the final state at abs 1e-5
-(the spec prints 5 decimals).  Where δ follows μ inside one reference run (VBP 1–4, emulated by an outer
-sequence of solves) J agrees to ≤ 3e-6 relative (asserted at 1e-5); the final state, which the cost
-charges only through one element of 1e-3 s, at abs 1e-4 except VBP 4 (abs 1e-2: measured offset 4.8e-3,
-the free end of an unstable system is barely determined by J).  Our default loop (δ → 0 until the
+takes the same path: measured |ΔJ|/J ≤ 1e-9.  Where δ follows μ inside one reference run (VBP 1–4) so
+does ours (``rule="barrier_in_run"``): measured |ΔJ|/J ≤ 1.4e-8 and the reference's iteration counts
+exactly (63, 62, 54, 244).  So J is asserted at rel 1e-7, the final state at abs 1e-5 (the spec prints 5
+decimals) and the iterations within 2 %.  Our default loop (δ → 0 until the
 measured residual is ≤ 1e-8) solves the exact MPCC, not the relaxed one: its J is asserted against our
 own measured value at rel 1e-6 (deterministic with this Ipopt/MUMPS) and within 1e-3 of the reference J.
 """
@@ -19,31 +18,38 @@ import pytest
 import vbp
 
 # Measured with this package (not reference values): see the module docstring.
-SOFTWALLS_REFERENCE_SETTINGS = 0.04350257  # the model's J at the end of the emulated reference sequence
 SOFTWALLS_DEFAULT = 0.04350256
 VBP_DEFAULT = {1: 0.8019187335, 2: 0.8160844865, 3: 2.565235973, 4: 0.5142325373, 6: 0.4581935982}
 VBP7_REDUCED_T = 1000  # VBP 7 on 1000 elements of 0.01 s instead of 10000 of 0.001 s (full: ~3 min)
 VBP7_REDUCED_OBJECTIVE = 109.0391752  # measured: one fixed-δ solve, same path every run
 
 
-def test_softwalls_reference_settings_end_on_the_delta_floor():
-    res = pendulum_softwalls.solve_reference()
-    assert res.status == "relaxed", res.message  # PyRoboCOP's own end state: relaxed problem solved at δ_min
+@pytest.fixture(scope="module")
+def softwalls_reference(in_run_ipopt):
+    return pendulum_softwalls.solve_reference()
+
+
+def test_softwalls_reference_settings_reach_the_reference_end_state(softwalls_reference):
+    """One run with the live penalty weight 1/δ ends where the reference does (spec §6.2): θ at the far wall,
+    the last element's wall force kicking ω to its bound 10 (measured (3.34478312, 9.99849179) against
+    (3.34478, 9.99849), 52 iterations as the reference)."""
+    res = softwalls_reference
+    assert res.info["rule"] == "barrier_in_run"
+    # the relaxed problem solved at the δ floor; its point happens to satisfy every pair exactly (each wall
+    # force or gap is on its bound), so the measured residual is ≤ tol and the status optimal
+    assert res.status in ("optimal", "relaxed"), res.message
+    assert res.status == ("optimal" if res.info["residual"] <= 1e-8 else "relaxed")
     assert res.info["delta"] == pytest.approx(1e-6)
-    assert res.objective == pytest.approx(SOFTWALLS_REFERENCE_SETTINGS, rel=1e-5)
+    assert res.final_state == pytest.approx(np.array(pendulum_softwalls.REFERENCE["final_state"]), abs=1e-4)
+    assert res.iterations == pendulum_softwalls.REFERENCE["iterations"]
     # the penalty at weight h/δ = 5e4 leaves products ≤ 1e-6 per pair
     assert res.info["mpcc"].residual.product <= 1e-6
 
 
-@pytest.mark.xfail(
-    reason="the outer-sequence emulation of the live penalty weight ends at J = 0.0435 (θ held at π), a "
-    "better local optimum than the reference's single-run path (0.06940948, θ at the far wall, ω kicked to "
-    "its bound in the last element); not reproduced",
-    strict=True,
-)
-def test_softwalls_reference_objective():
-    res = pendulum_softwalls.solve_reference()
-    assert res.info["relaxed_objective"] == pytest.approx(pendulum_softwalls.REFERENCE["objective"], rel=1e-4)
+def test_softwalls_reference_objective(softwalls_reference):
+    """J + penalty as Ipopt prints it (as the reference does): measured 0.069409484 (rel. diff 6.3e-8)."""
+    printed = pendulum_softwalls.reported_objective(softwalls_reference)
+    assert printed == pytest.approx(pendulum_softwalls.REFERENCE["objective"], rel=1e-4)
 
 
 def test_softwalls_default_loop():
@@ -57,14 +63,15 @@ def test_softwalls_default_loop():
 
 
 @pytest.mark.parametrize("number", [1, 2, 3, 4, 6])
-def test_vbp_reference_settings(number):
+def test_vbp_reference_settings(number, in_run_ipopt):
     ref = vbp.REFERENCE[number]
     res = vbp.solve_reference(number, progress=False)
     assert res.status == "relaxed", res.message  # solved at the δ floor (1e-6, or the fixed 1e-4)
     fixed_delta = vbp.EXAMPLES[number].compladapt == 0
-    assert res.objective == pytest.approx(ref["objective"], rel=1e-7 if fixed_delta else 1e-5)
-    state_tol = 1e-5 if fixed_delta else (1e-2 if number == 4 else 1e-4)
-    assert res.final_state == pytest.approx(np.array(ref["final_state"]), abs=state_tol)
+    assert res.info["rule"] == ("linear" if fixed_delta else "barrier_in_run")
+    assert res.objective == pytest.approx(ref["objective"], rel=1e-7)
+    assert res.final_state == pytest.approx(np.array(ref["final_state"]), abs=1e-5)
+    assert res.iterations == pytest.approx(ref["iterations"], rel=0.02)
     assert res.info["mpcc"].residual.product <= (1e-4 if fixed_delta else 1e-6) * (1 + 1e-6)
 
 
