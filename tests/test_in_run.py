@@ -183,3 +183,14 @@ def test_bad_rule_values_are_refused():
         DeltaRule(mu0=-1.0)
     with pytest.raises(ValueError, match="floor"):
         DeltaRule(floor=-1e-6)
+
+
+def test_one_run_then_polish_certifies_the_point(in_run_ipopt):
+    """The relaxed end point of the run, confirmed by the polishing solve (δ = 0, active set fixed)."""
+    m = corner_mpcc()
+    out = solve_mpcc(m, "scholtes", rule="barrier_in_run", delta_min=1e-6, options={"tol": 1e-6})
+    assert out.status == "optimal", out.message
+    assert out.residual <= 1e-8
+    assert list(out.trace["kind"]) == ["in_run", "polish"]
+    assert out.certificate.stationarity == "S"
+    assert out.objective == pytest.approx(3.0, abs=1e-6)

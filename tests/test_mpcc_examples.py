@@ -50,3 +50,23 @@ def test_pushing_slipping_reference_settings_objective(slipping_reference):
     assert res.objective == pytest.approx(pushing_slipping.REFERENCE["objective"], rel=1e-4)
     assert res.final_state[3] == pytest.approx(pushing_slipping.REFERENCE["final_x3"], abs=1e-4)
     assert res.iterations == pytest.approx(pushing_slipping.REFERENCE["iterations"], rel=0.05)
+
+
+def test_pushing_slipping_second_goal_sticks_and_slips():
+    """The paper's second goal (0, 0.5, π): the default loop reaches it with contact slip in some elements and
+    sticking in others, slip only on the friction-cone edge of its direction, f_n ≤ 0.5.  Measured: J =
+    15.5870910 (optimal, S-stationary), 51 sliding and 49 sticking elements; no reference value exists for
+    this goal, so J is checked to 1 % of our own measurement (the local optimum is the linear solver's pick,
+    as for the first goal)."""
+    res = pushing_slipping.solve_default((0.0, 0.5), progress=False)
+    assert res.status == "optimal", res.message
+    assert res.info["residual"] <= 1e-8
+    assert res.final_state[:3] == pytest.approx([0.0, 0.5, 3.14159265], abs=1e-7)
+    assert res.objective == pytest.approx(15.5870910, rel=1e-2)
+    y, u = res.algebraic, res.controls
+    assert u["u0"].max() <= 0.5 + 1e-8  # f_n ≤ 0.5
+    sliding = (y["y2"] > 1e-6) | (y["y3"] > 1e-6)  # ṗ_y = hl·(y2 - y3) + … ≠ 0 only here
+    assert sliding.sum() >= 10 and (~sliding).sum() >= 10
+    # y1 ⊥ y2, y0 ⊥ y3: slipping one way only on the matching edge of the cone
+    assert (y.loc[y["y2"] > 1e-6, "y1"].abs() <= 1e-6).all()
+    assert (y.loc[y["y3"] > 1e-6, "y0"].abs() <= 1e-6).all()
