@@ -16,7 +16,8 @@ Settings of the reference mains: ``compl = 0`` (``scholtes`` per pair) with
   ``mu_init`` = δ);
 * ``compladapt = 0`` (examples 6, 7): one solve at the fixed δ = 1e-4;
 
-Ipopt tol 1e-6 in both.  Our default loop (δ from 1 by κ = 0.1 to a measured residual ≤ 1e-8) is run too.
+Ipopt tol 1e-6 in both.  Our default loop (δ from 1 by κ = 0.1 to a measured residual ≤ 1e-8; VBP 7 from
+δ = 1e-4, see ``EXAMPLES``) is run too.
 
 Run from the repository root: ``python examples/vbp.py [1 2 3 4 6 7] [--T 1000]`` (VBP 7 has
 T = 10000 elements, n = 120003 variables; ``--T`` solves a coarser grid on the same horizon).
@@ -49,6 +50,7 @@ class LCS:
     T: int = 1000
     tf: float = 1.0
     compladapt: int = 1
+    default_delta0: float = 1.0  # first δ of our default loop
 
 
 EXAMPLES = {
@@ -88,6 +90,9 @@ EXAMPLES = {
         T=10000,
         tf=10.0,
         compladapt=0,
+        # n = 120003: from δ = 1 Ipopt's first relaxed solve crawls (measured: 635 iterations in 3 min, J still
+        # falling, not converged); from the reference's own δ = 1e-4 the loop takes 6 solves, 95 s, J 112.72982
+        default_delta0=1e-4,
     ),
 }
 
@@ -174,9 +179,11 @@ def solve_reference(number: int, T: int | None = None, options: dict | None = No
 
 
 def solve_default(number: int, T: int | None = None, **kw):
-    """Our default loop to a measured residual of 1e-8; returns the Result."""
+    """Our default loop to a measured residual of 1e-8 (from δ0 = the example's ``default_delta0``); returns
+    the Result."""
     import pyomo_robocop as prc
 
+    kw.setdefault("delta0", EXAMPLES[number].default_delta0)
     return prc.solve_ocp_mpcc(prc.transcribe(VBPExample(number, T), roots="radau", ncolloc=1), "scholtes", **kw)
 
 
