@@ -167,11 +167,11 @@ def solve_reference(number: int, T: int | None = None, options: dict | None = No
     if EXAMPLES[number].compladapt:
         loop = compladapt_loop(floor=1e-6)
     else:
-        loop = {"delta0": 1e-4, "delta_min": 1e-4}  # one solve at the fixed δ, Ipopt's default mu_init
+        # one solve at the fixed δ, Ipopt's default mu_init
+        loop = {"delta0": 1e-4, "delta_min": 1e-4, "stop": "delta_floor"}
     return prc.solve_ocp_mpcc(
         tr,
         "scholtes",
-        stop="delta_floor",
         polish=False,
         options={**REFERENCE_OPTIONS, **(options or {})},
         **{**loop, **kw},

@@ -194,3 +194,38 @@ def test_one_run_then_polish_certifies_the_point(in_run_ipopt):
     assert list(out.trace["kind"]) == ["in_run", "polish"]
     assert out.certificate.stationarity == "S"
     assert out.objective == pytest.approx(3.0, abs=1e-6)
+
+
+@pytest.fixture
+def executable_without_library(in_run_ipopt, tmp_path, monkeypatch):
+    """find_ipopt() answering a copy of the executable in a folder without robocop_asl.so."""
+    import pyomo_robocop.solve.mpcc as mpcc
+
+    copy = tmp_path / "ipopt"
+    shutil.copy2(in_run_ipopt.path, copy)
+    other = IpoptExecutable(str(copy), "test", in_run_ipopt.version, in_run_ipopt.banner)
+    monkeypatch.setattr(mpcc, "find_ipopt", lambda: other)
+    return other
+
+
+@pytest.mark.parametrize("example", ["vbp1", "softwalls", "slipping", "car_one"])
+def test_reference_settings_fall_back_to_the_outer_emulation(executable_without_library, example):
+    """With an executable that cannot follow μ inside a run, every example's reference settings still run,
+    by the outer sequence of solves, down to the δ floor."""
+    import car_parking
+    import pendulum_softwalls
+    import pushing_slipping
+    import vbp
+
+    if example == "vbp1":
+        res, floor = vbp.solve_reference(1, progress=False), 1e-6
+    elif example == "softwalls":
+        res, floor = pendulum_softwalls.solve_reference(progress=False), 1e-6
+    elif example == "slipping":
+        res, floor = pushing_slipping.solve_reference(progress=False), 2e-6  # n_cc·1e-6
+    else:
+        res, floor = car_parking.solve_reference(car_parking.SCENES["one"]())[0], 1e-6
+    assert res.info["rule"] in ("barrier", "callable")
+    assert res.status in ("relaxed", "optimal"), res.message
+    assert res.info["delta"] == pytest.approx(floor)
+    assert len(res.info["trace"]) > 1  # a sequence of solves, not one run
