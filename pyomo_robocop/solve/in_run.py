@@ -130,7 +130,7 @@ def live_delta(record: Relaxation, library: Path) -> Iterator[None]:
     penalty = b.component("penalty")
     if penalty is not None and isinstance(penalty.expr, DivisionExpression) and penalty.expr.args[1] is delta:
         # Σ t_i / δ → Σ (t_i / δ_live): a call dividing the whole sum would make the objective one element
-        # over all pairs for the executable's (ASL's) Hessian — dense, ×80 slower on the soft-wall pendulum
+        # over all pairs for the executable's (ASL's) Hessian: dense, soft-wall pendulum 6.0 s against 0.25 s
         numerator = penalty.expr.args[0]
         terms = numerator.args if isinstance(numerator, SumExpression) else (numerator,)
         substitute[id(penalty)] = sum(term / live for term in terms)
