@@ -14,6 +14,7 @@ import pytest
 from pyomo.core.expr import identify_mutable_parameters
 from pyomo.mpec import Complementarity, complements
 
+import pyomo_robocop as prc
 from pyomo_robocop.solve.executable import IpoptExecutable
 from pyomo_robocop.solve.in_run import (
     DeltaRule,
@@ -229,3 +230,13 @@ def test_reference_settings_fall_back_to_the_outer_emulation(executable_without_
     assert res.status in ("relaxed", "optimal"), res.message
     assert res.info["delta"] == pytest.approx(floor)
     assert len(res.info["trace"]) > 1  # a sequence of solves, not one run
+
+
+def test_a_time_limit_is_ipopts_own_and_says_so(in_run_ipopt):
+    import pushing_slipping
+
+    tr = prc.transcribe(pushing_slipping.PlanarPusherSlipping(), roots="radau", ncolloc=1)
+    out = solve_mpcc(tr.model, "scholtes_sum", rule="barrier_in_run", delta_scale=2.0, polish=False, max_time=0.01)
+    assert out.status == "time_limit", out.message
+    assert "max_time" in out.message
+    assert out.iterations < 50

@@ -32,7 +32,9 @@ callback, from δ = ``delta0`` (default 1) and μ = ``mu_init`` (0.1); needs the
 ``scripts/provision_ipopt.sh`` builds
 (:mod:`pyomo_robocop.solve.in_run`).  Its status is ``optimal`` when Ipopt converged and the residual is
 ≤ ``tol``, ``relaxed`` when only the relaxed problem is solved, ``failed`` when Ipopt failed (no back-off: it
-is one run; the model gets its start point back).  ``MpccResult.delta_path`` shows δ's path.
+is one run; the model gets its start point back), ``time_limit`` when ``max_time`` (passed to Ipopt as its
+wall-time limit) ran out.  ``MpccResult.delta_path`` shows δ's path.  The rule reaches the executable
+through the environment: one in-run solve per process at a time.
 
 At the end a :class:`Certificate`: the residual, the biactive pairs (both sides ≤ ``biactive_tol``) and,
 from an optional *polishing* solve (``polish=True``: the relaxation switched off, each pair's smaller side
@@ -343,6 +345,8 @@ def solve_mpcc(
         opts = dict(base)
         if step_options is not None:
             opts.update(step_options(delta))
+        if max_time is not None:  # one run: the budget is Ipopt's own
+            opts.setdefault("max_wall_time", max(1e-3, max_time - (time.perf_counter() - start)))
         in_rule = DeltaRule(delta_scale, delta_min, delta, float(opts.get("mu_init", 0.1)), delta_on_objective)
         t0 = time.perf_counter()
         with delta_environment(in_rule) as log_path, live_delta(record, library):
@@ -357,7 +361,10 @@ def solve_mpcc(
         res = measure(record)
         step = 1
         log_step(step, "in_run", run, res, seconds)
-        if run.status not in OK_STATUSES:
+        if run.status == "time_limit":  # the point Ipopt stopped at stays, as the loop keeps its best one
+            status = "time_limit"
+            message = f"Ipopt stopped on max_time = {max_time} s ({run.message}) with delta following mu"
+        elif run.status not in OK_STATUSES:
             _restore(model, variables, initial)
             status = "failed"
             message = f"Ipopt: {run.status} ({run.message}) with delta following mu inside the run"
