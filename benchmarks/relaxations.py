@@ -4,9 +4,11 @@
 
 Part 1 — for each of the 8 relaxations of ``robocop.complementarity`` and each of the 20 problems of
 ``pyomo_robocop.testing.mpcc_problems``, :func:`~pyomo_robocop.solve.mpcc.solve_mpcc` with its defaults
-(δ from 1, κ = 0.1, residual tol 1e-8, polishing on): status, |J - J*| (the nearer of the known optimum
-and, where the problem lists one, its known local value), measured residual max(|min(G, H)|, G·H), outer
-steps (trace rows, polish included), Ipopt iterations and wall time (median of ``--repeats``).  Writes
+(δ from 1, κ = 0.1, residual tol 1e-8, polishing on) — and the paper's (iii)/(iv), scholtes and scholtes_sum
+with δ following μ inside one Ipopt run down to 1e-8 (``rule="barrier_in_run"``) then polishing: status,
+|J - J*| (the nearer of the known optimum and, where the problem lists one, its known local value),
+measured residual max(|min(G, H)|, G·H), outer steps (trace rows, polish included), Ipopt iterations and
+wall time (median of ``--repeats``).  Writes
 ``relaxations.csv``, ``relaxations.md`` and ``relaxations.png`` (log10 |J - J*| per cell, ✗ where the
 status is not optimal).
 
@@ -37,6 +39,11 @@ from pyomo_robocop.testing.mpcc_problems import PROBLEMS  # noqa: E402
 from pyomo_robocop.transform.complementarity import RELAXATIONS  # noqa: E402
 
 TOL = 1e-8
+# (label, relaxation, solve_mpcc keywords): the default loop for each relaxation, then the paper's (iii)/(iv)
+METHODS = [(r, r, {}) for r in RELAXATIONS] + [
+    (f"{r} in one run", r, {"rule": "barrier_in_run", "delta_min": 1e-8}) for r in ("scholtes", "scholtes_sum")
+]
+LABELS = [label for label, _, _ in METHODS]
 
 
 def _error(problem, objective: float | None) -> float:
@@ -49,21 +56,21 @@ def _error(problem, objective: float | None) -> float:
 def relaxation_table(repeats: int = 1) -> pd.DataFrame:
     """One row per (relaxation, problem)."""
     rows = []
-    for relaxation in RELAXATIONS:
+    for label, relaxation, keywords in METHODS:
         for name in sorted(PROBLEMS):
             problem = PROBLEMS[name]
             seconds = []
             for _ in range(repeats):
                 start = time.perf_counter()
                 try:
-                    out = mpcc.solve_mpcc(problem.build(), relaxation, max_time=120, progress=False)
+                    out = mpcc.solve_mpcc(problem.build(), relaxation, max_time=120, progress=False, **keywords)
                     error_text = ""
                 except Exception as err:  # a crash is a result of the benchmark, not a reason to stop it
                     out, error_text = None, f"{type(err).__name__}: {err}"
                 seconds.append(time.perf_counter() - start)
             rows.append(
                 {
-                    "relaxation": relaxation,
+                    "relaxation": label,
                     "problem": name,
                     "n_pairs": problem.n_pairs,
                     "status": out.status if out else "error",
@@ -79,7 +86,7 @@ def relaxation_table(repeats: int = 1) -> pd.DataFrame:
             )
             r = rows[-1]
             print(
-                f"{relaxation:18s} {name:22s} {r['status']:20s} err={r['objective_error']:.1e} "
+                f"{label:26s} {name:22s} {r['status']:20s} err={r['objective_error']:.1e} "
                 f"res={r['residual']:.1e} steps={r['outer_steps']:2d} it={r['ipopt_iterations']:4d} "
                 f"{r['seconds']:.2f}s",
                 flush=True,
@@ -109,8 +116,8 @@ def plot(df: pd.DataFrame, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pivot = df.pivot(index="problem", columns="relaxation", values="objective_error")[list(RELAXATIONS)]
-    status = df.pivot(index="problem", columns="relaxation", values="status")[list(RELAXATIONS)]
+    pivot = df.pivot(index="problem", columns="relaxation", values="objective_error")[LABELS]
+    status = df.pivot(index="problem", columns="relaxation", values="status")[LABELS]
     values = np.log10(np.clip(pivot.to_numpy(dtype=float), 1e-12, None))
     fig, ax = plt.subplots(figsize=(10, 9))
     image = ax.imshow(values, cmap="viridis_r", vmin=-12, vmax=1, aspect="auto")
@@ -121,7 +128,7 @@ def plot(df: pd.DataFrame, path: Path) -> None:
             if status.iat[i, j] != "optimal":
                 ax.text(j, i, "✗", ha="center", va="center", color="red", fontsize=12)
     fig.colorbar(image, ax=ax, label="log10 |J - J*|  (✗: status not optimal)")
-    ax.set_title("robocop.complementarity relaxations × MPCC test problems (default δ loop)")
+    ax.set_title("robocop.complementarity relaxations × MPCC test problems (default δ loop; in one run)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -186,8 +193,9 @@ def _markdown(df: pd.DataFrame, summary_df: pd.DataFrame, steps: pd.DataFrame | 
         "# Relaxations × MPCC test problems",
         "",
         "`python benchmarks/relaxations.py` — default loop of `solve_mpcc` (δ from 1, κ = 0.1, residual tol "
-        "1e-8, polishing on), Ipopt 3.11.9 executable. *solved* = status optimal and |J - J*| within the "
-        "problem's tolerance.",
+        "1e-8, polishing on); *in one run*: the paper's (iii)/(iv), δ following Ipopt's barrier parameter "
+        'inside one run down to 1e-8 (`rule="barrier_in_run"`), then the polishing solve. Ipopt 3.11.9 '
+        "executable. *solved* = status optimal and |J - J*| within the problem's tolerance.",
         "",
         _md_table(summary_df.round(2)),
         "",
