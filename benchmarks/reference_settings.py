@@ -38,6 +38,7 @@ import pendulum_softwalls  # noqa: E402
 import pushing_obstacles  # noqa: E402
 import pushing_slipping  # noqa: E402
 import vbp  # noqa: E402
+from relaxations import _md_table  # noqa: E402  (benchmarks/ is the script's folder)
 
 import pyomo_robocop.solve.mpcc as mpcc  # noqa: E402
 from pyomo_robocop import find_ipopt  # noqa: E402
@@ -153,34 +154,15 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         f"{exe.banner}; medians of {args.repeats} interleaved repeats (whole `solve_reference` call); "
         "ratio = outer / in_run.\n\n"
     )
-    columns = [
-        "case",
-        "mode",
-        "status",
-        "objective",
-        "reference",
-        "rel_diff",
-        "iterations",
-        "reference_iterations",
-        "seconds_median",
-        "ratio",
-    ]
-    table = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    for row in rows:
-        cells = []
-        for col in columns:
-            v = row[col]
-            cells.append(
-                f"{v:.3g}"
-                if col in ("seconds_median", "ratio")
-                else f"{v:.1e}"
-                if col == "rel_diff"
-                else f"{v:.10g}"
-                if isinstance(v, float)
-                else str(v)
-            )
-        table.append("| " + " | ".join(cells) + " |")
-    (args.out / "reference_settings.md").write_text(head + "\n".join(table) + "\n")
+    columns = ["case", "mode", "status", "objective", "reference", "rel_diff", "iterations"]
+    columns += ["reference_iterations", "seconds_median", "ratio"]
+    shown = frame[columns].copy()
+    shown["rel_diff"] = shown["rel_diff"].map(lambda v: f"{v:.1e}")
+    for col in ("objective", "reference"):
+        shown[col] = shown[col].map(lambda v: f"{v:.10g}")
+    for col in ("seconds_median", "ratio"):
+        shown[col] = shown[col].map(lambda v: f"{v:.3g}")
+    (args.out / "reference_settings.md").write_text(head + _md_table(shown, index=False) + "\n")
     return frame
 
 
