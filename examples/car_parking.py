@@ -164,13 +164,11 @@ def transcribe_with_objects(problem, **collision):
 
 def solve_reference(problem, **collision):
     """The reference's settings (module docstring); returns (Result, tr, record)."""
-    from pyomo_robocop.solve.mpcc import compladapt_loop, solve_ocp_mpcc
+    from pyomo_robocop.solve.mpcc import REFERENCE_IPOPT, compladapt_loop, solve_ocp_mpcc
 
     collision.setdefault("start", "zeros")  # the reference starts its collision variables at 0
     tr, record = transcribe_with_objects(problem, **collision)
-    # tol 1e-6 as the reference main; bound_relax_factor 1e-8 is Ipopt's default, which the reference keeps
-    options = {"tol": 1e-6, "bound_relax_factor": 1e-8}
-    res = solve_ocp_mpcc(tr, "scholtes", polish=False, options=options, **compladapt_loop(floor=1e-6))
+    res = solve_ocp_mpcc(tr, "scholtes", polish=False, options=REFERENCE_IPOPT, **compladapt_loop(floor=1e-6))
     return res, tr, record
 
 

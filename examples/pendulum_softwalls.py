@@ -40,7 +40,6 @@ BIG = 1e30
 
 # Spec §6.2 / Appendix A (explicit Euler, compl = 2, compladapt = 1, autodiff = 0, tol 1e-6).
 REFERENCE = {"objective": 0.06940948, "final_state": (3.34478, 9.99849), "iterations": 52}
-REFERENCE_OPTIONS = {"tol": 1e-6, "bound_relax_factor": 1e-8}  # the main sets tol only; 1e-8 is Ipopt's default
 
 
 class PendulumSoftWalls:
@@ -95,14 +94,14 @@ def solve_reference(options: dict | None = None, **kw):
     """Reference settings (module docstring); returns the pyomo_robocop Result (``objective`` is the
     model's own J, ``info["relaxed_objective"]`` J plus the penalty, the value the reference prints)."""
     import pyomo_robocop as prc
-    from pyomo_robocop.solve.mpcc import compladapt_loop
+    from pyomo_robocop.solve.mpcc import REFERENCE_IPOPT, compladapt_loop
 
     tr = prc.transcribe(PendulumSoftWalls(), roots="explicit", ncolloc=1)
     return prc.solve_ocp_mpcc(
         tr,
         "penalty",
         polish=False,
-        options={**REFERENCE_OPTIONS, **(options or {})},
+        options={**REFERENCE_IPOPT, **(options or {})},
         **{**compladapt_loop(floor=1e-6), **kw},
     )
 

@@ -115,20 +115,17 @@ class PlanarPusherSlipping:
         c[5] = y[1] - (self.mu * fn - ft)
 
 
-# the reference mains set tol only; 1e-8 is Ipopt's default bound_relax_factor (our loop's default is 0)
-REFERENCE_OPTIONS = {"tol": 1e-6, "bound_relax_factor": 1e-8}
-
-
 def solve_reference_settings(tr, n_pairs: int, options: dict | None = None, **kw):
     """PyRoboCOP's compl = 1 with δ following μ (module docstring) on a transcription with ``n_pairs``
-    complementarity pairs per element; ``options`` go over REFERENCE_OPTIONS, ``kw`` to the loop."""
-    from pyomo_robocop.solve.mpcc import compladapt_loop, solve_ocp_mpcc
+    complementarity pairs per element; ``options`` go over the reference mains' Ipopt options (tol 1e-6 and
+    Ipopt's default bound_relax_factor 1e-8; our loop's default is 0), ``kw`` to the loop."""
+    from pyomo_robocop.solve.mpcc import REFERENCE_IPOPT, compladapt_loop, solve_ocp_mpcc
 
     return solve_ocp_mpcc(
         tr,
         "scholtes_sum",
         polish=False,
-        options={**REFERENCE_OPTIONS, **(options or {})},
+        options={**REFERENCE_IPOPT, **(options or {})},
         **{**compladapt_loop(scale=n_pairs, floor=1e-6), **kw},
     )
 

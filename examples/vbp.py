@@ -107,9 +107,6 @@ REFERENCE = {
 }
 
 
-REFERENCE_OPTIONS = {"tol": 1e-6, "bound_relax_factor": 1e-8}  # the mains set tol only; 1e-8 is Ipopt's default
-
-
 class VBPExample:
     """VBP example ``number`` as a PyRoboCOP class: n_d states, y = (v, w), n_u controls, n_cc = dim v."""
 
@@ -161,7 +158,7 @@ class VBPExample:
 def solve_reference(number: int, T: int | None = None, options: dict | None = None, **kw):
     """The reference main's settings (module docstring); returns the pyomo_robocop Result."""
     import pyomo_robocop as prc
-    from pyomo_robocop.solve.mpcc import compladapt_loop
+    from pyomo_robocop.solve.mpcc import REFERENCE_IPOPT, compladapt_loop
 
     tr = prc.transcribe(VBPExample(number, T), roots="radau", ncolloc=1)
     if EXAMPLES[number].compladapt:
@@ -173,7 +170,7 @@ def solve_reference(number: int, T: int | None = None, options: dict | None = No
         tr,
         "scholtes",
         polish=False,
-        options={**REFERENCE_OPTIONS, **(options or {})},
+        options={**REFERENCE_IPOPT, **(options or {})},
         **{**loop, **kw},
     )
 

@@ -159,10 +159,15 @@ def test_an_iteration_limit_is_not_optimal(in_run_ipopt):
     assert "max_iterations" in out.message
 
 
+def copy_without_library(exe: IpoptExecutable, folder) -> IpoptExecutable:
+    """The same executable, copied into ``folder``, which has no robocop_asl.so."""
+    copy = folder / "ipopt"
+    shutil.copy2(exe.path, copy)
+    return IpoptExecutable(str(copy), "test", exe.version, exe.banner)
+
+
 def test_an_executable_without_the_library_is_refused(in_run_ipopt, tmp_path):
-    copy = tmp_path / "ipopt"
-    shutil.copy2(in_run_ipopt.path, copy)
-    other = IpoptExecutable(str(copy), "test", in_run_ipopt.version, in_run_ipopt.banner)
+    other = copy_without_library(in_run_ipopt, tmp_path)
     assert delta_library(other) is None
     with pytest.raises(InRunUnavailableError, match="robocop_asl.so"):
         require_library(other)
@@ -202,9 +207,7 @@ def executable_without_library(in_run_ipopt, tmp_path, monkeypatch):
     """find_ipopt() answering a copy of the executable in a folder without robocop_asl.so."""
     import pyomo_robocop.solve.mpcc as mpcc
 
-    copy = tmp_path / "ipopt"
-    shutil.copy2(in_run_ipopt.path, copy)
-    other = IpoptExecutable(str(copy), "test", in_run_ipopt.version, in_run_ipopt.banner)
+    other = copy_without_library(in_run_ipopt, tmp_path)
     monkeypatch.setattr(mpcc, "find_ipopt", lambda: other)
     return other
 

@@ -74,6 +74,8 @@ OK_STATUSES = ("optimal", "acceptable")
 PROGRESS_AFTER = 3.0  # seconds: print a line per outer step once the loop has run this long
 
 DEFAULT_IPOPT = {"tol": 1e-8, "bound_relax_factor": 0.0, "max_iter": 3000}
+# the reference mains' Ipopt options (spec §3.4): tol 1e-6 only, so Ipopt's default bound_relax_factor 1e-8
+REFERENCE_IPOPT = {"tol": 1e-6, "bound_relax_factor": 1e-8}
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
 WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9}
 
