@@ -216,7 +216,8 @@ def _build_direct(m: pe.ConcreteModel, data: ProblemData, scheme: str, K: int) -
     h = np.diff(times)
 
     def deriv(blk, e, k, i):
-        return -b.dxdt[e, k, i] + sum(float(D[j, k - 1]) * b.x[e, j, i] for j in range(K + 1)) / float(h[e]) == 0
+        inv_h = 1.0 / float(h[e])
+        return -b.dxdt[e, k, i] + sum((float(D[j, k - 1]) * inv_h) * b.x[e, j, i] for j in range(K + 1)) == 0
 
     def continuity(blk, e, i):
         nxt = b.xf[i] if e == T - 1 else b.x[e + 1, 0, i]
