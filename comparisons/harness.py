@@ -370,6 +370,8 @@ class Comparison:
             for key in ("total", "ipopt", "function_evaluations"):
                 row[f"{key}_s_mean"], row[f"{key}_s_std"] = _mean_std([getattr(r, key) for r in runs])
             row["total_first_s"] = first.total
+            for key, per in _per_iteration(runs).items():
+                row[f"{key}_ms_per_iteration"] = float(np.mean(per))
             for key in runs[0].split:
                 row[f"split_{key}_s"] = float(np.mean([r.split[key] for r in runs]))
             row.update({f"xf{i}": v for i, v in enumerate(runs[-1].final_state)})
@@ -380,6 +382,8 @@ class Comparison:
             # paired ratios: run i of ours against run i of CasADi (they ran back to back)
             pairs = [getattr(a, key) / getattr(b, key) for a, b in zip(ours, theirs)]
             ratio[f"{key}_s_mean"], ratio[f"{key}_s_std"] = _mean_std(pairs)
+        for key, per in _per_iteration(ours).items():
+            ratio[f"{key}_ms_per_iteration"] = float(np.mean(per)) / float(np.mean(_per_iteration(theirs)[key]))
         ratio["total_first_s"] = self.first(TOOLS[0]).total / self.first(TOOLS[1]).total
         ratio["objective"] = ours[-1].objective / theirs[-1].objective
         ratio["iterations"] = ours[-1].iterations / theirs[-1].iterations
@@ -389,6 +393,10 @@ class Comparison:
     def table(self) -> str:
         """The paper's columns plus time to solution, as a markdown table."""
         return markdown_table(self.summary())
+
+    def per_iteration_table(self) -> str:
+        """Ipopt's own time and the function evaluations per Ipopt iteration, per tool (ms), as markdown."""
+        return markdown_per_iteration(self.summary())
 
     def split_table(self) -> str:
         """Mean time of each phase of the time to solution, per tool, as a markdown table (s)."""
@@ -463,6 +471,16 @@ def compare(
     return Comparison(system, runs, warmup, sizes)
 
 
+def _per_iteration(runs: Sequence[Run]) -> dict[str, list[float]]:
+    """Per run, in ms per Ipopt iteration: Ipopt's own time (its CPU time without the function evaluations)
+    and the function evaluations.  Unlike the totals these do not depend on how many iterations the path
+    took, which on a nonconvex problem can change with rounding (the acrobot: 247 … 361 for one NLP)."""
+    return {
+        "ipopt_own": [1e3 * (r.ipopt - r.function_evaluations) / r.iterations for r in runs],
+        "function_evaluations": [1e3 * r.function_evaluations / r.iterations for r in runs],
+    }
+
+
 # -- tables across systems ------------------------------------------------------------------------------------
 def _pm(mean: float, std: float, digits: int = 3) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
@@ -489,6 +507,23 @@ def markdown_table(summary: pd.DataFrame) -> str:
             f"| {r['system']} | {r['tool']} | {times[0]} | {times[1]} | {size} | {cost} | {iters} "
             f"| {times[2]} | {first} |"
         )
+    return "\n".join(lines)
+
+
+def markdown_per_iteration(summary: pd.DataFrame) -> str:
+    """Ipopt's own time and the function-evaluation time per Ipopt iteration (ms, mean over the timed runs)
+    and their ratios, for the rows of one or more :meth:`Comparison.summary` frames."""
+    lines = [
+        "| system | tool | iterations | Ipopt w/o func. eval. [ms/iteration] | func. eval. [ms/iteration] |",
+        "|---|---|---:|---:|---:|",
+    ]
+    for _, r in summary.iterrows():
+        own, fe = r["ipopt_own_ms_per_iteration"], r["function_evaluations_ms_per_iteration"]
+        if r["tool"] == "ratio":
+            cells = [f"{r['iterations']:.2f}×", f"{own:.2f}×", f"{fe:.2f}×"]
+        else:
+            cells = [str(int(r["iterations"])), f"{own:.3f}", f"{fe:.3f}"]
+        lines.append(f"| {r['system']} | {r['tool']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

@@ -82,6 +82,13 @@ def main(argv=None) -> pd.DataFrame:
             "read and load) or of `solve_call` (CasADi) that Ipopt's own CPU timer does not cover; wall clock, so "
             "on a busy machine it also holds time spent waiting for a CPU.",
             harness.markdown_split(summary),
+            "## Per Ipopt iteration",
+            "The totals above depend on how many iterations Ipopt's path took, which on a nonconvex problem can "
+            "change with rounding-level differences between two evaluations of the same NLP (the acrobot: "
+            "247 to 361 iterations, same optimum). Per iteration, the two parts of the Ipopt time: its own "
+            "algorithm and linear algebra, and the NLP function evaluations (ours: ASL on the `.nl` file; "
+            "CasADi: its SX virtual machine). Mean over the timed runs; ratio rows: ratio of the means.",
+            harness.markdown_per_iteration(summary),
         ]
     )
     (args.out / "table.md").write_text(text + "\n")

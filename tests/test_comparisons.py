@@ -58,3 +58,31 @@ def test_notebook_both_tools_same_optimum(system, tmp_path, ipopt):
     # the same NLP on both sides: Ipopt optimises over as many variables and rows
     assert (ours["n_ipopt"], ours["m_ipopt"]) == (theirs["n_ipopt"], theirs["m_ipopt"])
     assert (tmp_path / f"{system}.png").stat().st_size > 0
+
+
+def _fake_run(tool: str, iterations: int, ipopt: float, fe: float) -> harness.Run:
+    frame = pd.DataFrame({"x0": [0.0, 1.0]})
+    return harness.Run(
+        tool, "optimal", 1.0, iterations, 2 * ipopt, ipopt, fe, {"build": 0.1}, np.ones(1), frame, frame
+    )
+
+
+def test_per_iteration_columns_and_table():
+    """Ipopt's own time and the function evaluations per iteration, and their ratio, from the runs' totals."""
+    runs = [
+        _fake_run("pyomo_robocop", 200, 0.9, 0.3),  # warm-up, left out
+        _fake_run("CasADi", 100, 0.5, 0.1),
+        _fake_run("pyomo_robocop", 300, 0.9, 0.3),  # own 2.0 ms, fe 1.0 ms per iteration
+        _fake_run("CasADi", 200, 0.5, 0.1),  # own 2.0 ms, fe 0.5 ms
+        _fake_run("pyomo_robocop", 300, 1.5, 0.3),  # own 4.0 ms, fe 1.0 ms
+        _fake_run("CasADi", 200, 0.7, 0.1),  # own 3.0 ms, fe 0.5 ms
+    ]
+    summary = harness.Comparison("toy", runs, warmup=1).summary().set_index("tool")
+    assert summary.loc["pyomo_robocop", "ipopt_own_ms_per_iteration"] == pytest.approx(3.0)
+    assert summary.loc["pyomo_robocop", "function_evaluations_ms_per_iteration"] == pytest.approx(1.0)
+    assert summary.loc["CasADi", "ipopt_own_ms_per_iteration"] == pytest.approx(2.5)
+    assert summary.loc["ratio", "ipopt_own_ms_per_iteration"] == pytest.approx(1.2)
+    assert summary.loc["ratio", "function_evaluations_ms_per_iteration"] == pytest.approx(2.0)
+    table = harness.markdown_per_iteration(summary.reset_index())
+    assert "| toy | pyomo_robocop | 300 | 3.000 | 1.000 |" in table
+    assert "| toy | ratio | 1.50× | 1.20× | 2.00× |" in table
