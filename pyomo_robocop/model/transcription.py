@@ -39,6 +39,7 @@ from pyomo_robocop.model.collocation import (
     lagrange_tables,
     quadrature_weights,
 )
+from pyomo_robocop.model.common import share_calls
 from pyomo_robocop.model.symbolic import Sym, unwrap, wrap_array
 from pyomo_robocop.problem import ProblemData, ProblemError, Sizes, has_hook
 
@@ -139,6 +140,7 @@ def transcribe(
     ncolloc: int = 1,
     method: str = "direct",
     collision: dict[str, Any] | None = None,
+    common_subexpressions: bool = False,
 ) -> Transcription:
     """Build and discretise the Pyomo model of a PyRoboCOP-style problem.
 
@@ -146,7 +148,11 @@ def transcribe(
     ``ncolloc``: collocation points per element (1–5; 1 for the Euler schemes); ``method``: ``"direct"``
     or ``"pyomo.dae"`` (module docstring); ``collision``: options for the polytope-distance blocks of a class
     with ``get_objects_info`` (``separation``, ``smoothing``, ``start`` … of
-    :func:`pyomo_robocop.transform.collision.add_user_objects`).  Returns a :class:`Transcription`; raises
+    :func:`pyomo_robocop.transform.collision.add_user_objects`); ``common_subexpressions=True``: a nonlinear
+    intermediate result that one ``constraint()`` call references more than once becomes an entry of
+    ``tr.block.common`` (a named Expression, which ASL evaluates once per point) instead of being written out
+    at every reference — fewer evaluations, but rounding-level changes to Ipopt's path
+    (:mod:`pyomo_robocop.model.common` says when it pays).  Returns a :class:`Transcription`; raises
     :class:`~pyomo_robocop.problem.ProblemError` on a malformed class.
     """
     scheme = canonical_scheme(roots, ncolloc)
@@ -156,14 +162,19 @@ def transcribe(
     # the build allocates ~10 objects per variable and expression node; Python's cyclic collector would rescan
     # the growing model again and again (median of 5, one process: quadrotor 0.220 s -> 0.083 s paused)
     with PauseGC():
-        tr, discretise_seconds = _assemble(problem, scheme, ncolloc, method, collision)
+        tr, discretise_seconds = _assemble(problem, scheme, ncolloc, method, collision, common_subexpressions)
     total = time.perf_counter() - start
     tr.timing = {"build": total - discretise_seconds, "discretise": discretise_seconds}
     return tr
 
 
 def _assemble(
-    problem: Any, scheme: str, ncolloc: int, method: str, collision: dict[str, Any] | None
+    problem: Any,
+    scheme: str,
+    ncolloc: int,
+    method: str,
+    collision: dict[str, Any] | None,
+    common_subexpressions: bool = False,
 ) -> tuple[Transcription, float]:
     """The model of :func:`transcribe` and the seconds its discretisation took."""
     data = ProblemData(problem)
@@ -182,7 +193,7 @@ def _assemble(
         _set_direct_bounds_and_guess(tr)
     else:
         _set_dae_bounds_and_guess(tr)
-    _add_residuals(tr)
+    _add_residuals(tr, common_subexpressions)
     _add_complementarity(tr)
     if has_hook(problem, "get_objects_info"):
         # the class declares polytopes (spec §4): add the distance KKT blocks of robocop.collision at every
@@ -396,14 +407,15 @@ def _user_arrays(tr: Transcription, pt: Point) -> tuple[np.ndarray, ...]:
     return tuple(wrap_array(v) for v in tr.point_vars(pt))
 
 
-def _add_residuals(tr: Transcription) -> None:
+def _add_residuals(tr: Transcription, common_subexpressions: bool = False) -> None:
     s = tr.sizes
     params = _params(tr)
-    residuals = {}
+    calls = []
     for pt in tr.collocation_points:
         c = np.zeros((s.n_res, 1), dtype=object)
         t_user = tr.collocation_time(pt)
         tr.problem.constraint(c, t_user, *_user_arrays(tr, pt), params)
+        values = []
         for r in range(s.n_res):
             value = unwrap(c[r], f"constraint(t={t_user:g}) residual {r}")
             if isinstance(value, float):
@@ -411,7 +423,11 @@ def _add_residuals(tr: Transcription) -> None:
                     f"constraint(t={t_user:g}) residual {r} is the constant {value}: write every one of the "
                     f"{s.n_res} residuals into c[0 … {s.n_res - 1}] (assigning a new array to c writes nothing)"
                 )
-            residuals[pt.key, r] = value
+            values.append(value)
+        calls.append(values)
+    if common_subexpressions:
+        calls = share_calls(tr.block, "common", calls)
+    residuals = {(pt.key, r): v for pt, values in zip(tr.collocation_points, calls) for r, v in enumerate(values)}
     keys = list(residuals)
     tr.block.dae = pe.Constraint(keys, rule=lambda blk, *index: residuals[_split_key(index)] == 0)
 
