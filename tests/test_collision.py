@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pyomo.environ as pe
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from pyomo.dae import ContinuousSet, DerivativeVar
 from pyomo.mpec import Complementarity
@@ -161,6 +161,9 @@ settings_block = settings(max_examples=12, deadline=None, suppress_health_check=
     n2=st.integers(3, 7),
     gap=st.floats(0.05, 2.0),
 )
+# found by hypothesis: an edge at the closest vertex almost perpendicular to the distance vector, so that
+# pair's sides both stall at ~7e-5 and the polishing solve must fix the larger one (mpcc._undecided_pairs)
+@example(seed=4_079_640_872, dim=2, n1=3, n2=3, gap=0.25)
 def test_block_gives_exact_distance_separated(ipopt, seed, dim, n1, n2, gap):
     rng = np.random.default_rng(seed)
     if dim == 3:

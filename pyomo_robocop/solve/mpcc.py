@@ -40,8 +40,10 @@ At the end a :class:`Certificate`: the residual, the biactive pairs (both sides 
 from an optional *polishing* solve (``polish=True``: the relaxation switched off, each pair's smaller side
 fixed to 0 by an equality row — both for biactive pairs — i.e. the tightened NLP at δ = 0), the
 stationarity type decided by the multipliers ν_G, ν_H of the biactive rows: S (both ≥ 0), M (one is 0 or
-both > 0), C (ν_G·ν_H ≥ 0), else W.  The polished point is kept when Ipopt solves it to optimality and
-its residual is ≤ ``tol``.
+both > 0), C (ν_G·ν_H ≥ 0), else W.  If that solve does not confirm the point, a second one fixes the
+other side of the *undecided* pairs (smaller side > ``tol`` and within a factor 10 of the larger: near a
+degenerate solution both sides stall at ~√(Ipopt's feasibility tolerance)).  The polished point is kept
+when Ipopt solves it to optimality and its residual is ≤ ``tol``.
 """
 
 from __future__ import annotations
@@ -319,26 +321,32 @@ def solve_mpcc(
     polish_note = ""
 
     def attempt_polish(res: Residual) -> bool:
-        """One tightened-NLP solve; keep it (and set the certificate) only if it is optimal and within tol."""
+        """The tightened-NLP solve — and, if it fails, once more with the undecided pairs' other side fixed
+        (:func:`_undecided_pairs`); keep a solve (and set the certificate) only if it is optimal and within tol."""
         nonlocal total_iterations, last_run, certificate, step, polish_note
         before = _save(model, variables, record.delta.value)
-        t0 = time.perf_counter()
-        prun, pres, multipliers = _polish(model, record, res, biactive_tol, base, exe)
-        total_iterations += prun.iterations or 0
-        step += 1
-        log_step(step, "polish", prun, pres, time.perf_counter() - t0)
-        if prun.status == "optimal" and pres <= tol:
-            last_run = prun
-            certificate = Certificate(pres.min_residual, pres.product, record.n_pairs, list(multipliers))
-            certificate.multipliers = multipliers
-            certificate.stationarity = _stationarity(multipliers, tol)
-            certificate.note = (
-                "polished: tightened NLP (relaxation off, smaller side of each pair = 0) solved to optimality; "
-                "stationarity from the multipliers of the biactive rows"
-            )
-            return True
-        _restore(model, variables, before)
-        polish_note = f"polishing solve did not confirm the point ({prun.status}, residual {pres.value:.2e})"
+        undecided = _undecided_pairs(record, biactive_tol, tol)
+        for flip in (frozenset(), undecided):
+            if flip is undecided and not flip:
+                break
+            t0 = time.perf_counter()
+            prun, pres, multipliers = _polish(model, record, res, biactive_tol, base, exe, flip)
+            total_iterations += prun.iterations or 0
+            step += 1
+            log_step(step, "polish", prun, pres, time.perf_counter() - t0)
+            if prun.status == "optimal" and pres <= tol:
+                last_run = prun
+                certificate = Certificate(pres.min_residual, pres.product, record.n_pairs, list(multipliers))
+                certificate.multipliers = multipliers
+                certificate.stationarity = _stationarity(multipliers, tol)
+                side = f"larger side for {len(flip)} undecided pair(s), else smaller" if flip else "smaller side"
+                certificate.note = (
+                    f"polished: tightened NLP (relaxation off, {side} of each pair = 0) solved to optimality; "
+                    "stationarity from the multipliers of the biactive rows"
+                )
+                return True
+            _restore(model, variables, before)
+            polish_note = f"polishing solve did not confirm the point ({prun.status}, residual {pres.value:.2e})"
         return False
 
     step = 0
@@ -552,6 +560,24 @@ def _stationarity(multipliers: dict[str, tuple[float, float]], tol: float) -> st
     return "S"
 
 
+# a pair is undecided when neither side is this many times smaller than the other
+UNDECIDED_RATIO = 0.1
+
+
+def _undecided_pairs(record: Relaxation, biactive_tol: float, tol: float) -> frozenset[str]:
+    """Names of the pairs whose smaller side exceeds ``tol`` while the other is less than 1/UNDECIDED_RATIO
+    times larger (and which are not biactive): at the stalled point the relaxation has not told which side
+    is zero — near a degenerate solution (e.g. a polytope edge almost perpendicular to the distance vector)
+    both sides settle at ~√(Ipopt's feasibility tolerance) and "the smaller side" is a coin toss."""
+    out = set()
+    for pair in record.relaxed:
+        G, H = _side_value(pair.G), _side_value(pair.H)
+        small, large = min(G, H), max(G, H)
+        if large > biactive_tol and small > tol and small >= UNDECIDED_RATIO * large:
+            out.add(pair.name)
+    return frozenset(out)
+
+
 def _polish(
     model: pe.Block,
     record: Relaxation,
@@ -559,8 +585,10 @@ def _polish(
     biactive_tol: float,
     options: dict[str, Any],
     exe: IpoptExecutable,
+    flip: frozenset[str] = frozenset(),
 ) -> tuple[IpoptRun, Residual, dict[str, tuple[float, float]]]:
-    """Solve the tightened NLP at the current point; undo every change before returning."""
+    """Solve the tightened NLP at the current point (the pairs named in ``flip`` get their larger side
+    fixed instead of the smaller); undo every change before returning."""
     b = record.block
     relax = b.component("relax")
     objective = b.component("objective")
@@ -570,7 +598,8 @@ def _polish(
     for pair in record.relaxed:
         G, H = _side_value(pair.G), _side_value(pair.H)
         both = max(G, H) <= biactive_tol
-        zero_sides = [pair.G, pair.H] if both else ([pair.G] if G <= H else [pair.H])
+        g_smaller = (G <= H) != (pair.name in flip)
+        zero_sides = [pair.G, pair.H] if both else ([pair.G] if g_smaller else [pair.H])
         rows[pair.name] = []
         for side in zero_sides:
             var = side.var
