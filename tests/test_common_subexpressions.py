@@ -102,3 +102,32 @@ def test_acrobot_same_optimum(ipopt):
     ref = prc.solve(prc.transcribe(Acrobot(), roots="radau", ncolloc=1, common_subexpressions=True), options=opts)
     assert ref.status == "optimal"
     assert ref.objective == pytest.approx(REFERENCE[("radau", 1)]["objective"], rel=1e-6)
+
+
+def test_nl_cache_splices_a_model_with_shared_entries(ipopt):
+    """The δ loop's cached .nl (pyomo_robocop.solve.nl_cache) handles the named entries: its first write
+    re-renders byte for byte, so a later solve is spliced, and it reaches the same point as a full write."""
+    from pyomo_robocop.solve.ipopt import run_ipopt
+    from pyomo_robocop.solve.nl_cache import NlCache
+
+    opts = {"tol": 1e-8, "max_iter": 200}
+    tr = prc.transcribe(Acrobot(T=20, dt=0.25), roots="radau", ncolloc=1, common_subexpressions=True)
+    assert len(tr.block.common) > 0
+    variables = [v for v in tr.model.component_data_objects(pe.Var) if not v.fixed]
+    start = [v.value for v in variables]
+
+    def reset():
+        for v, value in zip(variables, start):
+            v.value = value
+
+    cache = NlCache(tr.model, ipopt)
+    first = cache.solve(opts)
+    assert cache.last_write == "full" and first.status == "optimal"
+    reset()
+    again = cache.solve(opts)
+    assert cache.last_write == "cached", cache.last_reason
+    spliced = [v.value for v in variables]
+    reset()
+    plain = run_ipopt(tr.model, opts, ipopt)
+    assert again.status == plain.status == "optimal" and again.iterations == plain.iterations
+    assert max(abs(a - v.value) for a, v in zip(spliced, variables)) < 1e-9
