@@ -326,9 +326,7 @@ def solve_mpcc(
         nonlocal total_iterations, last_run, certificate, step, polish_note
         before = _save(model, variables, record.delta.value)
         undecided = _undecided_pairs(record, biactive_tol, tol)
-        for flip in (frozenset(), undecided):
-            if flip is undecided and not flip:
-                break
+        for flip in [frozenset()] + ([undecided] if undecided else []):
             t0 = time.perf_counter()
             prun, pres, multipliers = _polish(model, record, res, biactive_tol, base, exe, flip)
             total_iterations += prun.iterations or 0
