@@ -382,8 +382,9 @@ class Comparison:
             # paired ratios: run i of ours against run i of CasADi (they ran back to back)
             pairs = [getattr(a, key) / getattr(b, key) for a, b in zip(ours, theirs)]
             ratio[f"{key}_s_mean"], ratio[f"{key}_s_std"] = _mean_std(pairs)
+        their_per = _per_iteration(theirs)
         for key, per in _per_iteration(ours).items():
-            ratio[f"{key}_ms_per_iteration"] = float(np.mean(per)) / float(np.mean(_per_iteration(theirs)[key]))
+            ratio[f"{key}_ms_per_iteration"] = float(np.mean(per)) / float(np.mean(their_per[key]))
         ratio["total_first_s"] = self.first(TOOLS[0]).total / self.first(TOOLS[1]).total
         ratio["objective"] = ours[-1].objective / theirs[-1].objective
         ratio["iterations"] = ours[-1].iterations / theirs[-1].iterations
