@@ -102,8 +102,8 @@ def test_explicit_euler_labels_states_and_controls_by_their_own_times(ipopt):
 
 
 def test_any_ipopt_option_reaches_either_version(ipopt):
-    # 3.11's AMPL driver rejects `sb` and `print_timing_statistics` as command-line keywords; they go
-    # through an options file there, and straight through on 3.14
+    # 3.11's AMPL driver rejects `sb` and `print_timing_statistics` as command-line keywords; every option
+    # goes through an options file, which Ipopt reads whatever the driver's keyword table
     res = prc.solve(prc.transcribe(InvertedPendulum()), {"sb": "yes", "print_timing_statistics": "yes"})
     assert res.status == "optimal"
     assert res.objective == pytest.approx(19.88562742, rel=1e-8)

@@ -90,18 +90,21 @@ def check_model_ready(model: pe.Block) -> None:
 
 
 def _adapt_options(options: dict[str, Any], exe: IpoptExecutable, workdir: str) -> dict[str, Any]:
-    """Options as this executable takes them.
+    """Options as this executable takes them: all in an Ipopt options file, passed with ``option_file_name``.
 
-    3.14's AMPL driver accepts every Ipopt option on its command line; 3.11's knows only a subset of
-    keywords (it stops at ``sb`` or ``print_timing_statistics``), so for 3.11 every option goes into an
-    Ipopt options file passed with ``option_file_name``, which reads all of them.
+    An AMPL driver takes on its command line only the keywords in its own table: 3.14's upstream driver
+    knows every Ipopt option, 3.11's a subset (it stops at ``sb`` or ``print_timing_statistics``), and a
+    3.11 driver compiled against a 3.14 library (``benchmarks/ipopt314_driver.py``) reports 3.14 but keeps
+    3.11's table.  The options file is read by Ipopt itself, which knows all of its options, whatever the
+    driver.  For a 3.11 library, options named since 3.14 get their 3.11 names.
     """
     out = dict(options)
-    if exe.version >= (3, 14) or not out:
+    if not out:
         return out
-    for new, old in _OPTIONS_SINCE_3_14.items():
-        if new in out:
-            out[old] = out.pop(new)
+    if exe.version < (3, 14):
+        for new, old in _OPTIONS_SINCE_3_14.items():
+            if new in out:
+                out[old] = out.pop(new)
     path = os.path.join(workdir, "ipopt.opt")
     with open(path, "w") as fh:
         fh.writelines(f"{key} {value}\n" for key, value in out.items())
