@@ -91,9 +91,12 @@ def run_robocop(factory: Callable[[], Any], options: dict[str, Any], executable:
     """Build, transcribe (Radau K = 1, direct layout) and solve ``factory()`` with pyomo_robocop."""
     import pyomo_robocop as prc
 
+    exe = executable or prc.find_ipopt()
+    if exe.version >= (3, 14):  # 3.14 prints its time without the function evaluations only with this
+        options = {"timing_statistics": "yes", **options}
     start = time.perf_counter()
     tr = prc.transcribe(factory(), roots="radau", ncolloc=1)
-    res = prc.solve(tr, options=options, executable=executable)
+    res = prc.solve(tr, options=options, executable=exe)
     total = time.perf_counter() - start
     t = res.timing
     ipopt = t.get("ipopt_cpu", np.nan) + t.get("function_evaluations", np.nan)
@@ -387,7 +390,8 @@ class Comparison:
             ratio[f"{key}_ms_per_iteration"] = float(np.mean(per)) / float(np.mean(their_per[key]))
         ratio["total_first_s"] = self.first(TOOLS[0]).total / self.first(TOOLS[1]).total
         ratio["objective"] = ours[-1].objective / theirs[-1].objective
-        ratio["iterations"] = ours[-1].iterations / theirs[-1].iterations
+        done = ours[-1].iterations and theirs[-1].iterations  # None where Ipopt stopped with an error
+        ratio["iterations"] = ours[-1].iterations / theirs[-1].iterations if done else np.nan
         rows.append(ratio)
         return pd.DataFrame(rows)
 
@@ -475,16 +479,26 @@ def compare(
 def _per_iteration(runs: Sequence[Run]) -> dict[str, list[float]]:
     """Per run, in ms per Ipopt iteration: Ipopt's own time (its CPU time without the function evaluations)
     and the function evaluations.  Unlike the totals these do not depend on how many iterations the path
-    took, which on a nonconvex problem can change with rounding (the acrobot: 247 … 361 for one NLP)."""
+    took, which on a nonconvex problem can change with rounding (the acrobot: 247 … 361 for one NLP).
+    A run without an iteration count (Ipopt stopped with an error) gives NaN."""
+
+    def per(seconds: float, run: Run) -> float:  # NaN for a run that stopped without an iteration count
+        return 1e3 * seconds / run.iterations if run.iterations else np.nan
+
     return {
-        "ipopt_own": [1e3 * (r.ipopt - r.function_evaluations) / r.iterations for r in runs],
-        "function_evaluations": [1e3 * r.function_evaluations / r.iterations for r in runs],
+        "ipopt_own": [per(r.ipopt - r.function_evaluations, r) for r in runs],
+        "function_evaluations": [per(r.function_evaluations, r) for r in runs],
     }
 
 
 # -- tables across systems ------------------------------------------------------------------------------------
 def _pm(mean: float, std: float, digits: int = 3) -> str:
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def _count(value: Any) -> str:
+    """An integer count as text; "–" where there is none (a failed run's iterations, unknown sizes)."""
+    return "–" if value is None or pd.isna(value) else str(int(value))
 
 
 def markdown_table(summary: pd.DataFrame) -> str:
@@ -502,8 +516,8 @@ def markdown_table(summary: pd.DataFrame) -> str:
             size, cost = "", f"{r['objective'] - 1:+.1e} rel."
             iters, first = f"{r['iterations']:.2f}×", f"{r['total_first_s']:.2f}×"
         else:
-            size = f"{int(r['n_ipopt'])} / {int(r['m_ipopt'])}"
-            cost, iters, first = f"{r['objective']:.8f}", str(int(r["iterations"])), f"{r['total_first_s']:.3f}"
+            size = f"{_count(r['n_ipopt'])} / {_count(r['m_ipopt'])}"
+            cost, iters, first = f"{r['objective']:.8f}", _count(r["iterations"]), f"{r['total_first_s']:.3f}"
         lines.append(
             f"| {r['system']} | {r['tool']} | {times[0]} | {times[1]} | {size} | {cost} | {iters} "
             f"| {times[2]} | {first} |"
@@ -523,7 +537,7 @@ def markdown_per_iteration(summary: pd.DataFrame) -> str:
         if r["tool"] == "ratio":
             cells = [f"{r['iterations']:.2f}×", f"{own:.2f}×", f"{fe:.2f}×"]
         else:
-            cells = [str(int(r["iterations"])), f"{own:.3f}", f"{fe:.3f}"]
+            cells = [_count(r["iterations"]), f"{own:.3f}", f"{fe:.3f}"]
         lines.append(f"| {r['system']} | {r['tool']} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -86,3 +86,18 @@ def test_per_iteration_columns_and_table():
     table = harness.markdown_per_iteration(summary.reset_index())
     assert "| toy | pyomo_robocop | 300 | 3.000 | 1.000 |" in table
     assert "| toy | ratio | 1.50× | 1.20× | 2.00× |" in table
+
+
+def test_a_failed_run_gives_its_status_not_a_crash():
+    """A run Ipopt ended with an error has no iteration count and NaN timings: the summary still forms, says
+    the status, and its per-iteration figures are NaN (a failed solve once made the table raise TypeError)."""
+    failed = _fake_run("pyomo_robocop", None, np.nan, np.nan)
+    failed.status = "error"
+    runs = [_fake_run("pyomo_robocop", 10, 0.2, 0.1), _fake_run("CasADi", 10, 0.2, 0.1), failed]
+    runs.append(_fake_run("CasADi", 10, 0.2, 0.1))
+    summary = harness.Comparison("toy", runs, warmup=1).summary().set_index("tool")
+    assert summary.loc["pyomo_robocop", "status"] == "error"
+    assert np.isnan(summary.loc["pyomo_robocop", "ipopt_own_ms_per_iteration"])
+    assert summary.loc["CasADi", "ipopt_own_ms_per_iteration"] == pytest.approx(10.0)
+    assert "| toy | pyomo_robocop |" in harness.markdown_table(summary.reset_index())
+    assert "| toy | pyomo_robocop | – | nan | nan |" in harness.markdown_per_iteration(summary.reset_index())
