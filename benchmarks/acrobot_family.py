@@ -2,6 +2,8 @@
 subexpressions.
 
     python benchmarks/acrobot_family.py [--repeats 3] [--out comparisons/results]
+    ROBOCOP_IPOPT=$(python benchmarks/ipopt314_driver.py) python benchmarks/acrobot_family.py \
+        --out comparisons/results/ipopt314      # our driver on CasADi's Ipopt 3.14.19 library
 
 The comparison notebook (``comparisons/acrobot.ipynb``) times one NLP: the reference grid (T = 100, dt =
 0.05).  On this nonconvex problem Ipopt's path length moves with rounding-level differences between two
@@ -73,6 +75,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     parser.add_argument("--out", type=Path, default=ROOT / "comparisons" / "results")
     args = parser.parse_args(argv)
     options, residual, running_cost = notebook_model()
+    exe = prc.find_ipopt()
+    print(f"our ipopt: {exe.banner} at {exe.path}", flush=True)
     tools = ("CasADi", "ours", "ours shared")
     rows = []
     for grid, kw in GRIDS.items():
@@ -105,7 +109,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         "# Acrobot on seven grids: pyomo_robocop (shared subexpressions off / on) against CasADi",
         "",
         f"`python benchmarks/acrobot_family.py --repeats {args.repeats}` on {time.strftime('%Y-%m-%d %H:%M')}: "
-        "median time to solution of interleaved runs in one process; the notebook's Ipopt options.",
+        "median time to solution of interleaved runs in one process; the notebook's Ipopt options. "
+        f"Our ipopt: {exe.banner} at `{exe.path}` ({exe.source}).",
         "",
         _md_table(df, index=False),
         "",
