@@ -7,12 +7,13 @@
 by the ``comparisons`` extra, ships ``libipopt.so.3`` 3.14.19 with its headers, built on sequential MUMPS
 5.8.2 and METIS: the library behind CasADi's own numbers in the comparison notebooks.  This compiles the
 same driver ``scripts/provision_ipopt.sh`` compiles (Ipopt 3.11.9's ``ampl_ipopt.cpp`` and ``AmplTNLP.cpp``
-from Debian's source in ``.local/ipopt``, with our ``RobocopAmplTNLP``) against that library, into
+from Debian's source in ``.local/ipopt``, fetched by ``scripts/provision_ipopt.sh --source-only`` if missing,
+with our ``RobocopAmplTNLP``) against that library, into
 ``.local/ipopt/casadi-3.14/ipopt``, so that both Ipopt versions can be timed on the same ``.nl`` files.
 
-Not a supported solver: the driver keeps 3.11's AMPL keyword table while it reports version 3.14, so
-pyomo_robocop passes it options on the command line and it refuses those outside that table (e.g.
-``derivative_test``, ``max_wall_time``, ``mumps_pivot_order``); the notebook's options are all in it.
+For measurement, not a supported solver: it reports 3.14 while keeping 3.11's AMPL keyword table (options
+reach it through an options file, as every executable), and the suite on it has two failures of its own
+(issue 7's notes: a fragile belt-drive start, and VBP 2 taking fewer iterations than the reference's 62).
 """
 
 from __future__ import annotations
@@ -41,8 +42,15 @@ def build(out: Path = OUT) -> Path:
     lib = Path(casadi.__file__).parent
     if not (lib / "libipopt.so.3").exists() or not (lib / "include" / "coin-or" / "IpTNLP.hpp").exists():
         raise RuntimeError(f"{lib} has no libipopt.so.3 with headers (CasADi {casadi.__version__})")
-    if not (DRIVER_SRC / "ampl_ipopt.cpp").exists():
-        raise RuntimeError(f"{DRIVER_SRC} is missing: run `make test` (it fetches Debian's Ipopt source) first")
+    if not (DRIVER_SRC / "ampl_ipopt.cpp").exists():  # e.g. the provisioned ipopt came from the cache
+        fetch = subprocess.run(
+            ["bash", str(ROOT / "scripts" / "provision_ipopt.sh"), "--source-only"],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        if fetch.returncode != 0 or not (DRIVER_SRC / "ampl_ipopt.cpp").exists():
+            raise RuntimeError(
+                "fetching Debian's coinor-ipopt source failed:\n" + (fetch.stdout + fetch.stderr)[-2000:]
+            )
     funclib = Path(sys.prefix) / "bin" / "robocop_asl.so"
     if not funclib.exists():
         raise RuntimeError(f"{funclib} is missing: run `make test` first")

@@ -6,6 +6,7 @@
 # built with it from scripts/ipopt_driver/ (pyomo_robocop/solve/in_run.py).
 #
 # Usage: scripts/provision_ipopt.sh VENV_DIR
+#        scripts/provision_ipopt.sh --source-only   (only unpack the driver source, print its path)
 #
 # Policy, in order:
 #   1. $ROBOCOP_IPOPT, a working VENV/bin/ipopt (with robocop_asl.so beside
@@ -51,10 +52,14 @@ die() {
     exit 1
 }
 
-[[ $# -eq 1 ]] || { echo "usage: $0 VENV_DIR" >&2; exit 2; }
-mkdir -p "$1/bin"
-VENV_BIN=$(cd "$1/bin" && pwd -P)
-TARGET=$VENV_BIN/ipopt
+[[ $# -eq 1 ]] || { echo "usage: $0 VENV_DIR | --source-only" >&2; exit 2; }
+if [[ $1 == --source-only ]]; then
+    VENV_BIN='' TARGET=''  # only fetch the driver source (see below)
+else
+    mkdir -p "$1/bin"
+    VENV_BIN=$(cd "$1/bin" && pwd -P)
+    TARGET=$VENV_BIN/ipopt
+fi
 REPO_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd -P)
 WORK=$REPO_ROOT/.local/ipopt
 SRC=$WORK/src/coinor-ipopt   # unpacked Debian source of coinor-ipopt 3.11.9
@@ -411,6 +416,20 @@ install_system_coinor_ipopt() {
     rm -f "$TARGET"
     ln -s /usr/bin/ipopt "$TARGET"
 }
+
+# --- --source-only: unpack Debian's coinor-ipopt source into $SRC, print its path -----
+# (an executable reused from the cache leaves no source in .local; benchmarks/ipopt314_driver.py needs it)
+if [[ $1 == --source-only ]]; then
+    mkdir -p "$WORK"
+    if [[ ! -f $AMPL_DRIVER_SRC/ampl_ipopt.cpp ]]; then
+        apt_install dpkg-dev
+        setup_private_apt deb-src
+        fetch_source
+        rm -rf "$APTDIR"
+    fi
+    echo "$SRC"
+    exit 0
+fi
 
 # --- 1. an ipopt that is already there wins ----------------------------------
 if [[ -n ${ROBOCOP_IPOPT:-} ]]; then
