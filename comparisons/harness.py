@@ -482,7 +482,7 @@ def _per_iteration(runs: Sequence[Run]) -> dict[str, list[float]]:
     took, which on a nonconvex problem can change with rounding (the acrobot: 247 … 361 for one NLP).
     A run without an iteration count (Ipopt stopped with an error) gives NaN."""
 
-    def per(seconds: float, run: Run) -> float:  # NaN for a run that stopped without an iteration count
+    def per(seconds: float, run: Run) -> float:
         return 1e3 * seconds / run.iterations if run.iterations else np.nan
 
     return {
