@@ -172,6 +172,23 @@ def test_user_class_free_final_time(ipopt, roots, ncolloc, method):
     assert res.info["durations"] == pytest.approx([2.0], abs=1e-6)
 
 
+class NamedDoubleIntegrator(DoubleIntegrator):
+    def get_names(self):
+        return {"x": ["pos", "vel"], "u": ["force"]}
+
+
+def test_names_and_physical_time_through_transcribe_modes(ipopt):
+    """A class's get_names() reaches the columns of a mode-sequence result; the index is physical time."""
+    mtr = transcribe_modes(NamedDoubleIntegrator(), [ACCELERATE, DECELERATE], nfe_per_mode=5, time_cost=1)
+    res = prc.solve(mtr, options={"tol": 1e-10})
+    assert res.status == "optimal"
+    assert [c for c in res.states.columns if c not in ("tau", "element", "point", "mode")] == ["pos", "vel"]
+    assert "force" in res.controls.columns and list(res.parameters.index) == ["T0", "T1"]
+    assert res.states.index[-1] == pytest.approx(sum(res.info["durations"]), rel=1e-12)
+    assert res.states["tau"].iloc[-1] == pytest.approx(2.0)  # two modes on τ ∈ [0, 2]
+    assert res.final_state == pytest.approx([1.0, 0.0], abs=1e-8)
+
+
 def double_integrator_model(with_cost: bool = False):
     m = pe.ConcreteModel()
     m.t = ContinuousSet(bounds=(0, 1))

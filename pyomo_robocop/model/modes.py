@@ -157,6 +157,12 @@ class _ScaledProblem:
                 )
             c[n_res + i] = y[j] - float(bound)
 
+    def get_names(self) -> dict[str, list[str]]:
+        """The class's names (``data.names``: its ``get_names()`` or the defaults), the durations ``T0 …``."""
+        names = {key: list(value) for key, value in self.data.names.items()}
+        names["p"] = names["p"] + [f"T{k}" for k in range(self.K)]
+        return names
+
     def objective_mayer(self, x0, xf, params):
         user, _ = self._split(params)
         return self.problem.objective_mayer(x0, xf, user) if has_hook(self.problem, "objective_mayer") else 0.0
@@ -233,7 +239,7 @@ class ModeTranscription(Transcription):
     def annotate(self, result: Any) -> Any:
         """Put physical time and the mode on ``result`` (a :class:`~pyomo_robocop.results.Result` of this
         transcription) and return it: every DataFrame gets the index ``time`` in physical time and the
-        columns ``tau`` (scaled time) and ``mode``; ``parameters`` names the durations ``T0 …``; ``info``
+        columns ``tau`` (scaled time) and ``mode`` (``parameters`` name the durations ``T0 …``); ``info``
         gains ``durations``, ``switch_times`` (physical, K+1 values) and ``mode_names``."""
         durations = self.duration_values()
         last = len(self.element_mode) - 1
@@ -243,10 +249,6 @@ class ModeTranscription(Transcription):
             df.insert(0, "tau", tau)
             df["mode"] = self.element_mode[np.minimum(df["element"].to_numpy(dtype=int), last)]
             df.index = pd.Index(self.schedule.physical_time(tau, durations), name="time", dtype=float)
-        names = list(result.parameters.index)
-        for k in range(len(self.modes)):
-            names[self.n_p_user + k] = f"T{k}"
-        result.parameters.index = names
         result.info["durations"] = durations.tolist()  # lists: Result.save writes info as JSON
         result.info["switch_times"] = self.schedule.switch_times(durations).tolist()
         result.info["mode_names"] = list(self.schedule.names)

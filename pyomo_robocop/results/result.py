@@ -12,6 +12,7 @@ import pandas as pd
 import pyomo.environ as pe
 
 from pyomo_robocop.results.codec import decode, encode
+from pyomo_robocop.results.complementarity import complementarity_frame, plot_complementarity
 
 
 @dataclass
@@ -31,6 +32,10 @@ class Result:
                  :class:`~pyomo_robocop.OCP` or by a class's ``get_names()`` (:mod:`pyomo_robocop.problem`),
                  else ``x0 …``, ``y0 …``, ``u0 …`` (parameters ``p0 …``); derivative columns are ``"d" + name``.
                  Slacks the package added for path inequalities are in ``info["slacks"]``, not ``algebraic``.
+    ``complementarity`` for problems with pairs, one row per pair and collocation point (index ``time``):
+                 ``pair`` (``"a ⊥ b"`` in the names above), the sides ``a`` and ``b`` measured from their bounds,
+                 ``product``, ``min``, ``element``, ``point`` (:mod:`pyomo_robocop.results.complementarity`);
+                 None without pairs.  :meth:`plot_complementarity` draws it.
     """
 
     status: str
@@ -45,6 +50,7 @@ class Result:
     timing: dict[str, float] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
     names: dict[str, list[str]] = field(default_factory=dict)
+    complementarity: pd.DataFrame | None = None
 
     @property
     def success(self) -> bool:
@@ -119,6 +125,7 @@ class Result:
             dict(timing),
             info,
             {key: list(names[key]) for key in ("x", "y", "u")},
+            complementarity_frame(tr, names),
         )
 
     # plotting -------------------------------------------------------------------------------------------
@@ -152,6 +159,10 @@ class Result:
             plt.close(fig)
         return fig
 
+    def plot_complementarity(self, path: str | Path | None = None, title: str | None = None):
+        """Draw each pair's two sides and their product against time (PNG at ``path`` when given)."""
+        return plot_complementarity(self.complementarity, path, title)
+
     # disk -----------------------------------------------------------------------------------------------
     FRAMES = ("states", "derivatives", "algebraic", "controls")
 
@@ -172,6 +183,7 @@ class Result:
             "parameters": self.parameters,
             "names": self.names,
             **{name: getattr(self, name) for name in self.FRAMES},
+            "complementarity": self.complementarity,
         }
         text = json.dumps({k: encode(v, k) for k, v in payload.items()}, allow_nan=False)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -195,6 +207,7 @@ class Result:
             timing=decode(payload["timing"]),
             info=decode(payload["info"]),
             names=decode(payload.get("names", {})),
+            complementarity=decode(payload.get("complementarity")),
             **frames,
         )
 
