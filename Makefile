@@ -8,7 +8,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.robocop-installed
 export MPLBACKEND ?= Agg
 
-.PHONY: setup ipopt demo test compare lint clean
+.PHONY: setup ipopt demo test test-slow compare lint clean
 
 setup: $(STAMP) ipopt
 
@@ -28,6 +28,10 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest -q tests
+
+# the long cases the suite runs in a short version (marked `slow`)
+test-slow: setup
+	$(PY) -m pytest -q -m slow tests
 
 compare: setup
 	$(PY) comparisons/run_all.py

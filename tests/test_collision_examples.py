@@ -14,8 +14,9 @@ polytope distances (numpy, independent of the blocks) at every collocation point
 
 Between collocation points the distance is not constrained (measured 0.0153 inside elements for car one);
 the examples print it, no test asserts it.  Under the reference's compl = 1 (pushing) the summed relaxation
-lets the true distance fall well below ε_ij (xfail, strict, documents it).  Runtime ≈ 2.5 min (2-core
-machine; the pushing default loop alone ≈ 75 s): each case solved once, shared through module fixtures.
+lets the true distance fall well below ε_ij (xfail, strict, documents it).  Each case is solved once, shared
+through module fixtures; the pushing default loop on the example's 100 elements (≈ 115 s on the 2-core
+machine) is ``slow`` (``pytest -m slow``), the suite runs it on 30 elements.
 """
 
 from __future__ import annotations
@@ -74,6 +75,12 @@ def pushing_default(ipopt, pushing):
     return pushing.solve_default(PushingObstacles())
 
 
+@pytest.fixture(scope="module")
+def pushing_default_short(ipopt, pushing):
+    """The same scene and horizon (10 s) on 30 elements: ≈ 13 s here against ≈ 115 s for 100 elements."""
+    return pushing.solve_default(PushingObstacles(T=30, dt=10 / 30))
+
+
 @pytest.mark.parametrize("name", ["one", "two"])
 def test_car_reference_settings_objective_and_distance(name, car_one_reference, car_two_reference):
     res, tr, record = car_one_reference if name == "one" else car_two_reference
@@ -124,6 +131,17 @@ def test_pushing_reference_settings_true_distance(pushing_reference):
     assert min_distance_at_points(tr, record) >= record.pairs[0].separation - RELAXED_TOL
 
 
+def test_pushing_default_loop_keeps_distance_short(pushing_default_short):
+    res, tr, record = pushing_default_short
+    assert res.status == "optimal", res.message
+    assert res.info["residual"] <= 1e-8
+    assert min_distance_at_points(tr, record) >= record.pairs[0].separation - EXACT_TOL
+    assert res.final_state[:3] == pytest.approx([0.5, 0.5, 0.0], abs=1e-6)
+    # measured here (not a reference value): 548 iterations, residual 1.2e-10
+    assert res.objective == pytest.approx(4.900285868, rel=1e-6)
+
+
+@pytest.mark.slow
 def test_pushing_default_loop_keeps_distance(pushing_default):
     res, tr, record = pushing_default
     assert res.status == "optimal", res.message

@@ -71,10 +71,10 @@ def test_upper_bound_flag_measures_from_the_upper_bound(ipopt):
     flipped = prc.solve_ocp_mpcc(prc.transcribe(Flipped(1, T=20)))
     assert plain.status == flipped.status == "optimal"
     assert flipped.objective == pytest.approx(plain.objective, rel=1e-6)
+    assert flipped.complementarity["b"].to_numpy() == pytest.approx(-flipped.algebraic["y1"].to_numpy(), abs=1e-14)
     assert flipped.complementarity["b"].to_numpy() == pytest.approx(
-        -flipped.algebraic["y1"].to_numpy(), abs=1e-14
+        plain.complementarity["b"].to_numpy(), abs=1e-5
     )
-    assert flipped.complementarity["b"].to_numpy() == pytest.approx(plain.complementarity["b"].to_numpy(), abs=1e-5)
 
 
 def test_none_without_pairs(ipopt):

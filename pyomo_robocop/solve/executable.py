@@ -18,7 +18,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from pyomo_robocop.errors import RobocopError
+from pyomo_robocop.errors import LOGGER, RobocopError
 from pyomo_robocop.solve.process import run_process
 
 ENV_VAR = "ROBOCOP_IPOPT"
@@ -165,8 +165,13 @@ def _bound(text: str) -> float | None:
     return None if math.isinf(value) else value
 
 
-def _probe_run(path: str, option_lines: str) -> str:
-    """Ipopt's output on the one-variable probe file with ``option_lines`` in its options file."""
+class _ProbeTimedOut(Exception):
+    """The executable did not answer the options probe within its limit (nothing is cached then)."""
+
+
+def _probe_run(path: str, option_lines: str, limit: float = _PROBE_SECONDS) -> str:
+    """Ipopt's output on the one-variable probe file with ``option_lines`` in its options file; raises
+    :class:`_ProbeTimedOut` when it takes longer than ``limit`` seconds."""
     with tempfile.TemporaryDirectory(prefix="robocop-ipopt-options-") as folder:
         nl, opt = os.path.join(folder, "probe.nl"), os.path.join(folder, "ipopt.opt")
         with open(nl, "w") as fh:
@@ -175,13 +180,20 @@ def _probe_run(path: str, option_lines: str) -> str:
             fh.write(option_lines + "max_iter 0\n")
         env = {**os.environ, "ipopt_options": ""}
         cmd = [path, nl, "-AMPL", f"option_file_name={opt}"]
-        return run_process(cmd, folder, env, os.path.join(folder, "log"), _PROBE_SECONDS).log
+        outcome = run_process(cmd, folder, env, os.path.join(folder, "log"), limit)
+    if outcome.timed_out:
+        raise _ProbeTimedOut(f"{path} did not answer the options probe within {limit:g} s")
+    return outcome.log
 
 
-@functools.cache
-def _catalogue(path: str, mtime: float) -> dict[str, OptionSpec] | None:
-    found = parse_option_documentation(_probe_run(path, "print_options_documentation yes\n"))
-    return found if len(found) > 20 else None  # not Ipopt's documentation: check nothing against it
+_CATALOGUES: dict[tuple[str, float], dict[str, OptionSpec] | None] = {}  # (path, mtime) → what it documents
+
+
+def _catalogue(path: str, mtime: float, limit: float) -> dict[str, OptionSpec] | None:
+    if (path, mtime) not in _CATALOGUES:  # a timed-out probe raises and leaves nothing here
+        found = parse_option_documentation(_probe_run(path, "print_options_documentation yes\n", limit))
+        _CATALOGUES[path, mtime] = found if len(found) > 20 else None  # not Ipopt's documentation: no checks
+    return _CATALOGUES[path, mtime]
 
 
 @functools.cache
@@ -190,12 +202,19 @@ def _undocumented(path: str, mtime: float, name: str, value: str) -> str | None:
     return found.group(1).strip() if found else None
 
 
-def option_catalogue(exe: IpoptExecutable) -> dict[str, OptionSpec] | None:
+def option_catalogue(exe: IpoptExecutable, time_limit: float | None = None) -> dict[str, OptionSpec] | None:
     """The options ``exe`` documents (name → :class:`OptionSpec`), read once per executable file; None when it
-    prints no documentation (then names and values are not checked against it)."""
+    prints no documentation (then names and values are not checked against it).
+
+    The probe is part of the caller's run: it gets at most a quarter of ``time_limit`` (and 10 s).  An
+    executable that does not answer in time is not checked this once (logged) and asked again next time."""
+    limit = _PROBE_SECONDS if time_limit is None else min(_PROBE_SECONDS, 0.25 * time_limit)
     try:
-        return _catalogue(exe.path, os.stat(exe.path).st_mtime)
+        return _catalogue(exe.path, os.stat(exe.path).st_mtime, limit)
     except OSError:
+        return None
+    except _ProbeTimedOut as err:
+        LOGGER.warning("options not checked against the executable's documentation: %s", err)
         return None
 
 
@@ -204,5 +223,5 @@ def undocumented_option_error(exe: IpoptExecutable, name: str, value: str) -> st
     which Ipopt knows without documenting it); asked once per executable and option."""
     try:
         return _undocumented(exe.path, os.stat(exe.path).st_mtime, name, value)
-    except OSError:
+    except (OSError, _ProbeTimedOut):
         return None

@@ -178,7 +178,7 @@ def run_ipopt(
     if time_limit is not None and not time_limit > 0:
         raise ValueError(f"time_limit = {time_limit} must be > 0 seconds (or None for no limit)")
     try:
-        checked = _with_own_limit(check_options(options or {}, exe), time_limit, exe)
+        checked = _with_own_limit(check_options(options or {}, exe, time_limit=time_limit), time_limit, exe)
     except IpoptOptionError as err:  # refused before anything runs: an error status naming the option
         return IpoptRun("error", str(err), None, None, {}, "", exe.path)
     source = nl_source if nl_source is not None else PyomoNlWriter(model)

@@ -37,12 +37,15 @@ class IpoptOptionError(RobocopError, ValueError):
     """An Ipopt option name or value that Ipopt would not take; the message names the option."""
 
 
-def check_options(options: dict[str, Any], exe: IpoptExecutable, against_catalogue: bool = True) -> dict[str, str]:
+def check_options(
+    options: dict[str, Any], exe: IpoptExecutable, against_catalogue: bool = True, time_limit: float | None = None
+) -> dict[str, str]:
     """``options`` as the options-file text of each value (``str(value)``), renamed for ``exe``'s version;
     raises :class:`IpoptOptionError` naming the first option Ipopt would not take (module docstring).
-    ``against_catalogue=False`` skips asking the executable (for options the package itself sets)."""
+    ``against_catalogue=False`` skips asking the executable (for options the package itself sets);
+    ``time_limit`` is the caller's run's, of which asking the executable takes at most a quarter."""
     out: dict[str, str] = {}
-    catalogue = option_catalogue(exe) if options and against_catalogue else None
+    catalogue = option_catalogue(exe, time_limit) if options and against_catalogue else None
     for name, value in options.items():
         if not isinstance(name, str) or not _NAME.match(name):
             raise IpoptOptionError(f"Ipopt option name {name!r} is not an option name (letters, digits, '_')")
