@@ -20,7 +20,20 @@ def test_class_protocol_example(ipopt, tmp_path, monkeypatch):
 
 def test_pythonic_example(ipopt):
     namespace = {}
-    exec("import numpy as np\nimport pyomo_robocop as prc\n" + BLOCKS[1], namespace)
+    exec(BLOCKS[1], namespace)  # complete on its own: imports included
     assert namespace["res"].status == "optimal"
     # the ω̇ row divided by I instead of multiplied: same NLP up to row scaling, same optimum
     assert namespace["res"].objective == pytest.approx(19.88562742, rel=1e-6)
+
+
+def test_contacts_block(ipopt):
+    namespace = {}
+    exec(BLOCKS[2], namespace)
+    out, results = namespace["out"], namespace["results"]
+    assert out.status == "optimal" and out.objective == pytest.approx(1.0, abs=1e-6)
+    assert out.residual.value <= 1e-8
+    assert namespace["check_optimal_termination"](results)
+
+
+def test_every_block_is_tested():
+    assert len(BLOCKS) == 3

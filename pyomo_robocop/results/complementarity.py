@@ -33,18 +33,14 @@ def complementarity_frame(tr: Any, names: dict[str, list[str]]) -> pd.DataFrame 
     y_names = names["y"]
     labels = [f"{y_names[i]} ⊥ {y_names[j]}" for i, j in zip(first, second)]
     labels = [f"{label} #{n}" if labels.count(label) > 1 else label for n, label in enumerate(labels)]
-    col0 = 2 * tr.sizes.n_d
+    col0 = 2 * tr.sizes.n_d  # y's first column in the [x, xdot, y, u] bounds
     rows, times = [], []
     for pt in tr.collocation_points:
-        y = tr.point_vars(pt)[2]
-        lb, ub = tr.data.lb[pt.element], tr.data.ub[pt.element]
-
-        def side(index: int, flag: int) -> float:
-            value = float(pe.value(y[index], exception=False))
-            return float(ub[col0 + index]) - value if flag else value - float(lb[col0 + index])
-
+        y = [float(pe.value(v, exception=False)) for v in tr.point_vars(pt)[2]]
+        lb, ub = tr.data.lb[pt.element, col0:], tr.data.ub[pt.element, col0:]
         for label, i, fi, j, fj in zip(labels, first, flag1, second, flag2):
-            a, b = side(i, fi), side(j, fj)
+            a = ub[i] - y[i] if fi else y[i] - lb[i]
+            b = ub[j] - y[j] if fj else y[j] - lb[j]
             rows.append((label, a, b, a * b, min(a, b), pt.element, pt.k))
             times.append(tr.collocation_time(pt))
     df = pd.DataFrame(rows, columns=COLUMNS, index=pd.Index(np.asarray(times, dtype=float), name="time"))
