@@ -10,6 +10,7 @@ Typical use::
 
 import pyomo_robocop.transform  # noqa: F401  (registers the robocop.* transformations)
 from pyomo_robocop.api import transcribe, transcribe_with_objects
+from pyomo_robocop.batch import SweepError, solve_many
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.learned import DenseNetwork, GaussianProcess
 from pyomo_robocop.model import Mode, ModeError, ModeTranscription, Transcription, transcribe_modes
@@ -35,9 +36,11 @@ __all__ = [
     "ProblemError",
     "Result",
     "RobocopError",
+    "SweepError",
     "Transcription",
     "transcribe",
     "transcribe_modes",
+    "solve_many",
     "transcribe_with_objects",
     *_SOLVE_NAMES,
 ]
