@@ -132,3 +132,12 @@ def test_a_lambda_cannot_go_to_a_process_pool():
 def test_a_builder_returning_something_else_is_a_row(ipopt):
     table = prc.solve_many(lambda **c: "not a problem", [{"a": 1}])
     assert table.status[0] == "error" and "must return a problem class" in table.message[0]
+
+
+def test_sweep_example_end_to_end(ipopt, example_script, tmp_path, capsys):
+    sweep = example_script("pendulum_sweep")
+    table = sweep.main(["--grid", "3", "--serial", "--output", str(tmp_path / "sweep.parquet")])
+    assert len(table) == 9 and (table.status == "optimal").all()
+    assert (tmp_path / "sweep.png").stat().st_size > 0
+    assert len(pd.read_parquet(tmp_path / "sweep.parquet")) == 9
+    assert "9 cases in" in capsys.readouterr().out
