@@ -7,7 +7,7 @@ Layers, lowest first (docs/architecture.md):
     3 results   results/*  (a leaf every later layer may use)
     4 transform transform/*
     5 solve     solve/*
-    6 front     ocp, cli, api, batch/*, testing/*, the package __init__
+    6 front     ocp, cli, api, batch/*, control/*, testing/*, the package __init__
 A module may import its own layer or a lower one, at module level or inside a function; anything else fails here.
 """
 
@@ -32,6 +32,7 @@ LAYERS = {
     "cli": 6,
     "api": 6,
     "batch": 6,
+    "control": 6,
     "testing": 6,
     "__init__": 6,
 }
