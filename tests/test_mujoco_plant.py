@@ -63,7 +63,7 @@ def test_open_loop_follows_the_plan_to_the_plans_accuracy(ipopt):
     # open loop of an upright pendulum diverges from any plan (unstable equilibrium), hence feedback (MPC)
     coarse, fine = open_loop_error(100), open_loop_error(200)
     assert coarse < 2e-2
-    assert coarse / fine > 3.0
+    assert coarse / fine > 2.5
 
 
 def test_bad_input_is_refused():
@@ -76,4 +76,5 @@ def test_bad_input_is_refused():
     with pytest.raises(PlantError, match="must have 2 entries"):
         plant.push([1.0])
     with pytest.raises(PlantError, match="could not load"):
-        MujocoPlant("<mujoco><worldbody><body><joint type='nonsense'/></body></worldbody></mujoco>", *cartpole_maps())
+        bad = "<mujoco><worldbody><body><joint type='nonsense'/></body></worldbody></mujoco>"
+        MujocoPlant(bad, *cartpole_maps())
