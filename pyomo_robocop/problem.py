@@ -415,3 +415,25 @@ def object_vertices(problem: Any, ind: int, n: int, x: Any, xdot: Any, y: Any, u
 
 def _all_zero(verts: np.ndarray) -> bool:
     return all(isinstance(e, (int, float)) and e == 0 for e in verts.flat)
+
+
+# -- numbers handed to the front ends (OCP verbs, Resolver setters) ------------------------------------------
+def is_number(value: Any) -> bool:
+    """A real number, not a bool."""
+    return isinstance(value, (int, float, np.number)) and not isinstance(value, (bool, np.bool_))
+
+
+def finite_number(what: str, value: Any) -> float:
+    """``value`` as a float; a non-number, NaN or ±inf raises :class:`ProblemError` naming ``what``."""
+    if not is_number(value) or not np.isfinite(value):
+        raise ProblemError(f"{what} = {value!r} must be a finite number")
+    return float(value)
+
+
+def bound_number(what: str, value: Any, default: float) -> float:
+    """A bound as a float: None means ``default`` (infinite); NaN and non-numbers are refused."""
+    if value is None:
+        return default
+    if not is_number(value) or np.isnan(value):
+        raise ProblemError(f"{what} = {value!r} must be a number (±inf for none)")
+    return float(value)

@@ -13,9 +13,16 @@ namespace ``v`` whose attributes are the variables by name (``v.theta``, ``v.tau
     ocp.add_objective(running=lambda v: (v.theta - np.pi) ** 2 + v.omega**2 + 0.01 * v.tau**2)
     res = ocp.solve()
 
-Under the hood :meth:`OCP.problem` is an object implementing the PyRoboCOP protocol, so both ways share
-one transcription, one set of checks and one solver path.  Path inequalities ``lb ≤ g ≤ ub`` get a bounded
-slack (the reference's pattern, spec §1.6).
+Under the hood :meth:`OCP.problem` is an object implementing the PyRoboCOP protocol
+(:mod:`pyomo_robocop.ocp.adapter`), so both ways share one transcription, one set of checks and one solver
+path.  Path inequalities ``lb ≤ g ≤ ub`` get a bounded slack (the reference's pattern, spec §1.6).
+
+A free final time is ``OCP(T=50, tf=(lb, ub), tf_init=guess)`` (rockit's ``FreeTime``, CasADi's
+``opti.variable()``): ``v.tf`` is then the decision t_f, usable in every function — minimum time is
+``add_objective(terminal=lambda v: v.tf)`` — and results are in physical time.  Guesses (``init=``) are a
+number, an array over the nodes t_0 … t_T (or over the variable's points on the chosen scheme) or a function
+of time; ``solve(initial_guess=res)`` starts from a previous result on any grid, and :meth:`OCP.solver`
+keeps one model for repeated solves (:class:`~pyomo_robocop.solve.resolver.Resolver`).
 
 As in rockit and CasADi's Opti, :meth:`OCP.add_objective` *adds* terms: calling it once with ``running=`` and
 once with ``terminal=`` minimises their sum.  :meth:`OCP.set_der` states a state's derivative once (a second
@@ -25,19 +32,27 @@ names given here (``theta``, not ``x[0]``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from numbers import Real
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from pyomo_robocop.model import transcribe
-from pyomo_robocop.model.symbolic import unwrap
+from pyomo_robocop.model import Transcription, transcribe
+from pyomo_robocop.ocp.adapter import FINAL_TIME, FreeTimeTranscription, ProtocolAdapter
+from pyomo_robocop.ocp.checks import FreeTime, Guess, bound, element_count, final_time, finite, guess, guess_values
+from pyomo_robocop.ocp.checks import interval as _interval
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.results import Result
 from pyomo_robocop.solve import solve, solve_ocp_mpcc
+from pyomo_robocop.solve.initial_guess import guess_from_result, set_profile, variable_points
+from pyomo_robocop.solve.mpcc_options import CONFIG as _LOOP_CONFIG
+from pyomo_robocop.solve.resolver import Resolver
+from pyomo_robocop.solve.warm_start import WARM_RESOLVE, declare_suffixes
+
+# the keywords OCP.solve hands to the δ loop (solve_ocp_mpcc): its options, a preset and the relaxation
+LOOP_KEYWORDS = frozenset(_LOOP_CONFIG.keys()) | {"preset", "relaxation"}
+_bound, _finite = bound, finite
 
 
 @dataclass
@@ -45,19 +60,34 @@ class _Variable:
     name: str
     lb: float
     ub: float
-    init: float
+    init: Guess
 
 
 class OCP:
-    """An optimal-control problem on ``times`` (or ``T`` uniform elements over ``[0, tf]``)."""
+    """An optimal-control problem on ``times`` (or ``T`` uniform elements over ``[0, tf]``).
 
-    def __init__(self, times: Any = None, *, T: int | None = None, tf: float | None = None):
+    ``tf=(lb, ub)`` makes the final time a decision (``0 < lb ≤ ub``, ``ub`` may be ``inf``) with the guess
+    ``tf_init`` (default the middle of the interval); ``times`` is then the scaled grid τ_0 = 0 … τ_T = 1 and
+    ``v.tf`` the final time (module docstring)."""
+
+    def __init__(
+        self,
+        times: Any = None,
+        *,
+        T: int | None = None,
+        tf: float | tuple[float, float] | None = None,
+        tf_init: float | None = None,
+    ):
+        self.free_tf: FreeTime | None = None
         if times is None:
             if T is None or tf is None:
                 raise ProblemError("give either times=[t_0, …, t_T] or both T (elements) and tf (final time)")
-            times = np.linspace(0.0, _final_time(tf), _element_count(T) + 1)
-        elif T is not None or tf is not None:
-            raise ProblemError("give either times=[t_0, …, t_T] or T and tf, not both")
+            horizon = final_time(tf, tf_init)
+            if isinstance(horizon, FreeTime):
+                self.free_tf, horizon = horizon, 1.0
+            times = np.linspace(0.0, horizon, element_count(T) + 1)
+        elif T is not None or tf is not None or tf_init is not None:
+            raise ProblemError("give either times=[t_0, …, t_T] or T and tf (and tf_init), not both")
         self.times = np.asarray(times, dtype=float)
         self._states: list[_Variable] = []
         self._rates: list[tuple[float, float]] = []
@@ -77,6 +107,8 @@ class OCP:
     def _check_name(self, name: str) -> None:
         if not isinstance(name, str) or not name.isidentifier() or name == "t" or name in self._names():
             raise ProblemError(f"variable name {name!r} is not a new Python identifier (and 't' is the time)")
+        if self.free_tf is not None and name == FINAL_TIME:
+            raise ProblemError(f"variable name {name!r} is taken: with a free final time v.{FINAL_TIME} is t_f")
 
     def _names(self) -> list[str]:
         return [v.name for group in (self._states, self._controls, self._algebraic, self._params) for v in group]
@@ -86,7 +118,7 @@ class OCP:
         lb, ub = _bound(f"{kind} {name!r}: lb", lb, -np.inf), _bound(f"{kind} {name!r}: ub", ub, np.inf)
         if lb > ub:
             raise ProblemError(f"{kind} {name!r}: lb = {lb} > ub = {ub}")
-        return _Variable(name, lb, ub, _finite(f"{kind} {name!r}: init", init))
+        return _Variable(name, lb, ub, guess(f"{kind} {name!r}: init", init))
 
     def _declare(self, group: list[_Variable], kind: str, name: str, lb, ub, init) -> str:
         group.append(self._variable(kind, name, lb, ub, init))
@@ -94,7 +126,9 @@ class OCP:
 
     def state(self, name: str, lb=-np.inf, ub=np.inf, init=0.0, start=None, end=None, rate=(-np.inf, np.inf)):
         """A differential state; ``start`` fixes x(t_0), ``end`` a value or (lb, ub) for x(t_f); ``rate``
-        bounds its derivative."""
+        bounds its derivative; ``init`` the guess: a number, T+1 values at the nodes t_0 … t_T (interpolated
+        linearly; or one per state point of the chosen scheme, as ``Result.states`` has them) or a function
+        of time ``init(t)`` (evaluated at every point)."""
         var = self._variable("state", name, lb, ub, init)
         if start is not None:
             start = _finite(f"state {name!r}: start", start)
@@ -111,16 +145,19 @@ class OCP:
         return name
 
     def control(self, name: str, lb=-np.inf, ub=np.inf, init=0.0):
-        """A control, one value per collocation point."""
+        """A control, one value per collocation point; ``init`` as for :meth:`state` (an array over the
+        points: one value per collocation point, as ``Result.controls`` has them)."""
         return self._declare(self._controls, "control", name, lb, ub, init)
 
     def algebraic(self, name: str, lb=-np.inf, ub=np.inf, init=0.0):
-        """An algebraic variable, determined by :meth:`subject_to` equations or complementarity."""
+        """An algebraic variable, determined by :meth:`subject_to` equations or complementarity; ``init`` as
+        for :meth:`control`."""
         return self._declare(self._algebraic, "algebraic", name, lb, ub, init)
 
     def parameter(self, name: str, lb=-np.inf, ub=np.inf, init=0.0):
-        """A time-invariant decision variable (e.g. a final time in a time-scaled problem)."""
-        return self._declare(self._params, "parameter", name, lb, ub, init)
+        """A time-invariant decision variable; ``init`` a number.  (A constant to change between re-solves:
+        ``lb = ub`` here, then :meth:`Resolver.set_parameter`.)"""
+        return self._declare(self._params, "parameter", name, lb, ub, _finite(f"parameter {name!r}: init", init))
 
     def set_der(self, state: str, rhs: Callable, replace: bool = False):
         """d(state)/dt = rhs(v); a state has one derivative: a second call raises unless ``replace=True``."""
@@ -186,7 +223,7 @@ class OCP:
             self._terminal.append(terminal)
 
     # solving ----------------------------------------------------------------------------------------------
-    def problem(self) -> _ProtocolAdapter:
+    def problem(self) -> ProtocolAdapter:
         """This problem as an object implementing the PyRoboCOP class protocol."""
         missing = [s.name for s in self._states if s.name not in self._dynamics]
         if missing:
@@ -204,7 +241,32 @@ class OCP:
                 f"complementarity pair(s) need {len(user) - len(self._pairs)} subject_to equation(s) without "
                 f"lb/ub, got {equalities}"
             )
-        return _ProtocolAdapter(self)
+        return ProtocolAdapter(self)
+
+    def transcribe(
+        self, scheme: str = "radau", ncp: int = 1, method: str = "direct", *, roots=None, ncolloc=None
+    ) -> Transcription:
+        """The discretised Pyomo model (:func:`pyomo_robocop.model.transcribe` of :meth:`problem`) with every
+        ``init=`` placed at its points; a :class:`~pyomo_robocop.ocp.adapter.FreeTimeTranscription` for a free
+        final time."""
+        adapter = self.problem()
+        tr = transcribe(adapter, scheme, ncp, method, roots=roots, ncolloc=ncolloc)
+        if self.free_tf is not None:
+            tr = FreeTimeTranscription(
+                **{f.name: getattr(tr, f.name) for f in fields(Transcription)}, final_time_index=adapter.n_p - 1
+            )
+        nodes = adapter.node_times()
+        groups = (("x", self._states), ("y", adapter.algebraic), ("u", self._controls))
+        for kind, group in groups:
+            for i, var in enumerate(group):
+                if isinstance(var.init, float):
+                    continue  # a number: the protocol's guess already
+                n = len(variable_points(tr, kind, i)[1])
+                what = f"{var.name}: init"
+                if isinstance(var.init, np.ndarray) and var.init.size not in (n, len(nodes)):
+                    guess_values(what, var.init, np.zeros(n), nodes)  # raises: names the lengths it takes
+                set_profile(tr, kind, i, lambda t, init=var.init, what=what: guess_values(what, init, t, nodes))
+        return tr
 
     def solve(
         self,
@@ -212,193 +274,50 @@ class OCP:
         ncp: int = 1,
         options: dict | None = None,
         *,
+        initial_guess: Result | None = None,
+        time_limit: float | None = None,
         roots: str | None = None,
         ncolloc: int | None = None,
         **mpcc: Any,
     ) -> Result:
         """Transcribe and solve: :func:`pyomo_robocop.solve`, or with complementarity pairs the δ loop
-        :func:`pyomo_robocop.solve_ocp_mpcc` (``mpcc`` keywords go to it).  ``time_limit=`` (seconds) bounds a
-        solve without pairs, ``max_time=`` the δ loop.  ``scheme``/``ncp`` as for :func:`pyomo_robocop.transcribe`
-        (``roots``/``ncolloc`` deprecated)."""
-        tr = transcribe(self.problem(), scheme, ncp, roots=roots, ncolloc=ncolloc)
+        :func:`pyomo_robocop.solve_ocp_mpcc` (``mpcc`` keywords: its options, e.g. ``preset=``, ``rule=``).
+        ``initial_guess``: a previous :class:`Result` (any grid, scheme or T) interpolated onto this grid —
+        and, solved on the same grid without pairs, with its multipliers (Ipopt's warm start,
+        :data:`~pyomo_robocop.solve.warm_start.WARM_RESOLVE`).  ``time_limit=`` (seconds) bounds a solve without
+        pairs, ``max_time=`` the δ loop.  ``scheme``/``ncp`` as for :func:`pyomo_robocop.transcribe`
+        (``roots``/``ncolloc`` deprecated).  An unknown keyword raises ``TypeError``; δ-loop options for a
+        problem without pairs raise :class:`ProblemError`."""
+        check_keywords("OCP.solve", mpcc, bool(self._pairs), time_limit)
+        tr = self.transcribe(scheme, ncp, roots=roots, ncolloc=ncolloc)
+        if not self._pairs:
+            declare_suffixes(tr.model)  # the result keeps Ipopt's multipliers for a later warm start
+        warm = guess_from_result(tr, initial_guess) if initial_guess is not None else False
         if self._pairs:
             return solve_ocp_mpcc(tr, options=options, **mpcc)
-        time_limit = mpcc.pop("time_limit", None)  # prc.solve's own keyword; the rest belong to the δ loop
-        if mpcc:
-            raise ProblemError(f"{sorted(mpcc)}: δ-loop options need complementarity pairs")
-        return solve(tr, options, time_limit=time_limit)
+        return solve(tr, {**WARM_RESOLVE, **(options or {})} if warm else options, time_limit=time_limit)
+
+    def solver(self, scheme: str = "radau", ncp: int = 1, options: dict | None = None, **mpcc: Any) -> Resolver:
+        """One transcribed model to solve again and again (:class:`~pyomo_robocop.solve.resolver.Resolver`):
+        change its initial state, parameters or bounds, then ``solve()`` warm-started from the last solution."""
+        check_keywords("OCP.solver", mpcc, bool(self._pairs), None)
+        return Resolver(self.transcribe(scheme, ncp), options, **mpcc)
 
 
-class _ProtocolAdapter:
-    """The PyRoboCOP protocol (spec §1) over an :class:`OCP`."""
-
-    def __init__(self, ocp: OCP):
-        self.ocp = ocp
-        o = ocp
-        self.n_d, self.n_a, self.n_u, self.n_p = (
-            len(o._states),
-            len(o._algebraic),
-            len(o._controls),
-            len(o._params),
+def check_keywords(where: str, given: dict[str, Any], pairs: bool, time_limit: float | None) -> None:
+    """``TypeError`` for a keyword nothing takes; :class:`ProblemError` for δ-loop options without pairs (and
+    for ``time_limit`` with them: the δ loop's is ``max_time``)."""
+    unknown = sorted(set(given) - LOOP_KEYWORDS)
+    if unknown:
+        names = ", ".join(repr(k) for k in unknown)
+        raise TypeError(
+            f"{where}() got unexpected keyword argument(s) {names} (a start point is initial_guess=<Result>; "
+            f"the δ loop's options: {', '.join(sorted(LOOP_KEYWORDS))})"
         )
-        self.n_cc = len(o._pairs)
-        self._lb, self._ub = (
-            np.array(
-                [getattr(s, side) for s in o._states]
-                + [r[k] for r in o._rates]
-                + [getattr(y, side) for y in o._algebraic]
-                + [getattr(u, side) for u in o._controls],
-                dtype=float,
-            )
-            for k, side in enumerate(("lb", "ub"))
-        )
-
-    def _namespace(self, t, x, y, u, params) -> _Values:
-        o = self.ocp
-        v = _Values(t=t)
-        for group, values in ((o._states, x), (o._algebraic, y), (o._controls, u)):
-            for var, value in zip(group, values):
-                setattr(v, var.name, value)
-        for i, var in enumerate(o._params):
-            setattr(v, var.name, params[i, 0])
-        return v
-
-    def get_info(self):
-        return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, len(self.ocp.times) - 1, self.ocp.times, 0, 0
-
-    def bounds(self, t):
-        return self._lb, self._ub
-
-    def bounds_finaltime(self):
-        return [e[0] for e in self.ocp._end], [e[1] for e in self.ocp._end]
-
-    def initialpoint(self, t):
-        o = self.ocp
-        return (
-            [s.init for s in o._states],
-            np.zeros(self.n_d),
-            [y.init for y in o._algebraic],
-            [u.init for u in o._controls],
-        )
-
-    def initialcondition(self):
-        return list(self.ocp._start)
-
-    def bounds_params(self):
-        return [p.lb for p in self.ocp._params], [p.ub for p in self.ocp._params]
-
-    def initialpoint_params(self):
-        return [p.init for p in self.ocp._params]
-
-    def get_complementarity_info(self):
-        names = [y.name for y in self.ocp._algebraic]
-        first = [names.index(a) for a, _ in self.ocp._pairs]
-        second = [names.index(b) for _, b in self.ocp._pairs]
-        return first, [0] * self.n_cc, second, [0] * self.n_cc
-
-    def objective(self, t, x, xdot, y, u, params):
-        v = self._namespace(t, x, y, u, params)
-        return sum((_evaluate(L, v, "add_objective(running=...)") for L in self.ocp._running), 0.0)
-
-    def objective_mayer(self, x0, xf, params):
-        v = _Values(t=float(self.ocp.times[-1]))
-        for i, s in enumerate(self.ocp._states):
-            setattr(v, s.name, xf[i, 0])
-        for i, p in enumerate(self.ocp._params):
-            setattr(v, p.name, params[i, 0])
-        return sum((_evaluate(M, v, "add_objective(terminal=...)") for M in self.ocp._terminal), 0.0)
-
-    def constraint(self, c, t, x, xdot, y, u, params):
-        v = self._namespace(t, x, y, u, params)
-        for i, s in enumerate(self.ocp._states):
-            c[i] = xdot[i] - _evaluate(self.ocp._dynamics[s.name], v, f"set_der({s.name!r}, ...)")
-        for j, (label, g, slack) in enumerate(self.ocp._equations):
-            value = _evaluate(g, v, label)
-            if isinstance(value, Real):
-                raise ProblemError(f"{label}: g(v) is the constant {value}; it must depend on the variables")
-            c[self.n_d + j] = value if slack is None else value - getattr(v, slack)
-
-    def get_names(self) -> dict[str, list[str]]:
-        """The names given to :class:`OCP` (the optional ``get_names`` hook of :mod:`pyomo_robocop.problem`)."""
-        o = self.ocp
-        return {
-            "x": [s.name for s in o._states],
-            "y": [y.name for y in o._algebraic],
-            "u": [u.name for u in o._controls],
-            "p": [p.name for p in o._params],
-            "slacks": list(o._slacks),
-        }
-
-
-class _Values:
-    """The namespace ``v`` handed to the user's functions: one attribute per declared variable and ``t``."""
-
-    def __init__(self, **values: Any):
-        self.__dict__.update(values)
-
-    def __getattr__(self, name: str) -> Any:
-        known = ", ".join(k for k in self.__dict__ if k.isidentifier())
-        raise _UnknownName(f"v.{name} is not a declared variable (declared here: {known})")
-
-
-class _UnknownName(ProblemError, AttributeError):
-    """``v.name`` of an undeclared name (an AttributeError too, so ``hasattr(v, ...)`` keeps working)."""
-
-
-def _evaluate(fn: Callable, v: _Values, what: str) -> Any:
-    """fn(v), with the user's mistakes reported against ``what`` (the verb that gave fn)."""
-    try:
-        value = fn(v)
-    except _UnknownName as err:
-        raise ProblemError(f"{what}: {err}") from None
-    except TypeError as err:  # e.g. a decision variable in an `if`: Sym says so
-        raise ProblemError(f"{what}: {err}") from err
-    except ProblemError:
-        raise
-    except Exception as err:
-        raise ProblemError(f"{what} raised {type(err).__name__}: {err}") from err
-    if value is None:
-        raise ProblemError(f"{what} returned None; it must return an expression of v (a missing `return`?)")
-    return unwrap(value, what)
-
-
-def _final_time(tf: Any) -> float:
-    if isinstance(tf, (bool, np.bool_)) or not isinstance(tf, Real) or not (math.isfinite(tf) and tf > 0):
+    if given and not pairs:
         raise ProblemError(
-            f"tf = {tf!r} must be a positive final time (a number); for a free final time declare a "
-            "parameter and scale the dynamics by it"
+            f"{where}(): {', '.join(sorted(given))} are options of the δ loop, which runs only for problems with "
+            "complementarity pairs; this problem declares none"
         )
-    return float(tf)
-
-
-def _element_count(T: Any) -> int:
-    if isinstance(T, (bool, np.bool_)) or not isinstance(T, Real) or not math.isfinite(T) or T != int(T) or T < 1:
-        raise ProblemError(f"T = {T!r} must be a whole number of finite elements (≥ 1); it is not rounded")
-    return int(T)
-
-
-def _bound(what: str, value: Any, default: float) -> float:
-    """A bound as a float: None means ``default`` (infinite); NaN and non-numbers are refused."""
-    if value is None:
-        return default
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real) or math.isnan(value):
-        raise ProblemError(f"{what} = {value!r} must be a number (±inf for none)")
-    return float(value)
-
-
-def _finite(what: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Real) or not math.isfinite(value):
-        raise ProblemError(f"{what} = {value!r} must be a finite number")
-    return float(value)
-
-
-def _interval(what: str, pair: Any) -> tuple[float, float]:
-    """(lb, ub) with lb ≤ ub, each a number or ±inf."""
-    try:
-        lo, hi = pair
-    except (TypeError, ValueError):
-        raise ProblemError(f"{what} = {pair!r} must be a pair (lb, ub)") from None
-    lo, hi = _bound(f"{what} lb", lo, -np.inf), _bound(f"{what} ub", hi, np.inf)
-    if lo > hi:
-        raise ProblemError(f"{what}: lb = {lo} > ub = {hi}")
-    return lo, hi
+    if pairs and time_limit is not None:
+        raise ProblemError(f"{where}(): time_limit bounds a solve without pairs; the δ loop takes max_time=")

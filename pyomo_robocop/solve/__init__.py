@@ -11,6 +11,7 @@ from pyomo_robocop.solve.executable import IpoptNotFoundError, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, ModelNotReadyError, run_ipopt
 from pyomo_robocop.solve.mpcc import MpccResult, solve_mpcc, solve_ocp_mpcc
 from pyomo_robocop.solve.mpcc_options import PRESETS, mpcc_options
+from pyomo_robocop.solve.resolver import Resolver
 from pyomo_robocop.solve.trajectory import solve
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "IpoptRun",
     "ModelNotReadyError",
     "MpccResult",
+    "Resolver",
     "find_ipopt",
     "mpcc_options",
     "run_ipopt",

@@ -7,7 +7,10 @@ from typing import Any
 from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.results.result import Result
 from pyomo_robocop.solve.executable import IpoptExecutable
+from pyomo_robocop.solve.initial_guess import grid_key
 from pyomo_robocop.solve.ipopt import run_ipopt
+from pyomo_robocop.solve.nl_source import NlSource
+from pyomo_robocop.solve.warm_start import has_suffixes, read_multipliers
 from pyomo_robocop.transform.complementarity import get_relaxation, measure
 
 DEFAULT_OPTIONS = {"tol": 1e-6}  # the reference mains' setting (spec §3.4)
@@ -21,19 +24,31 @@ def solve(
     *,
     time_limit: float | None = None,
     keepfiles: bool = False,
+    nl_source: NlSource | None = None,
 ) -> Result:
     """Solve ``tr.model`` with the ipopt executable; Ipopt ``options`` override ``DEFAULT_OPTIONS``.
 
     ``time_limit``: seconds of wall time after which the ipopt process is killed (status ``time_limit``; Ipopt
     gets most of it as its own limit, so that it normally stops first and returns its last iterate);
-    ``keepfiles``: keep the run's ``.nl``/``.sol``/log files (``res.info["files"]``).
+    ``keepfiles``: keep the run's ``.nl``/``.sol``/log files (``res.info["files"]``); ``nl_source``: what writes
+    the ``.nl`` (default Pyomo's writer; a :class:`~pyomo_robocop.solve.nl_cache.NlCache` rewrites only values).
+    When the model has the warm-start suffixes (:func:`~pyomo_robocop.solve.warm_start.declare_suffixes`),
+    ``res.info["multipliers"]`` keeps Ipopt's multipliers for a later solve on the same grid.
     Returns a :class:`Result` whose status is ``"optimal"`` only when Ipopt reported an optimal solution.
     """
     run = run_ipopt(
-        tr.model, {**DEFAULT_OPTIONS, **(options or {})}, executable, time_limit=time_limit, keepfiles=keepfiles
+        tr.model,
+        {**DEFAULT_OPTIONS, **(options or {})},
+        executable,
+        time_limit=time_limit,
+        keepfiles=keepfiles,
+        nl_source=nl_source,
     )
     timing = {**tr.timing, **run.timing}
-    info = {"executable": run.executable, "scheme": tr.scheme, "ncolloc": tr.ncolloc}
+    info = {"executable": run.executable, "scheme": tr.scheme, "ncolloc": tr.ncolloc, "nl_write": run.nl_write}
+    multipliers = read_multipliers(tr.model, grid_key(tr)) if run.point_loaded and has_suffixes(tr.model) else None
+    if multipliers is not None:
+        info["multipliers"] = multipliers
     if run.files:
         info["files"] = run.files
     status, message = run.status, run.message

@@ -1,8 +1,10 @@
-"""Warm starts between the δ loop's solves: the suffixes Ipopt reads and writes, and saved points.
+"""Warm starts: the suffixes Ipopt reads and writes, saved points, and multipliers kept with a result.
 
 Primal values, bound multipliers (``ipopt_zL_out/zU_out`` read back, sent as ``ipopt_zL_in/zU_in``) and
-constraint duals (``dual``) travel from one solve to the next; a :class:`Point` keeps all of them so a failed
-step can go back to the last good one.
+constraint duals (``dual``) travel from one solve to the next — between the δ loop's steps, a
+:class:`~pyomo_robocop.solve.resolver.Resolver`'s re-solves, or from a ``Result`` (its ``info["multipliers"]``,
+a :class:`Multipliers`) to a new solve on the same grid.  A :class:`Point` keeps all of them so a failed step
+can go back to the last good one.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pe
 from pyomo.core.base.constraint import ConstraintData
 
@@ -17,6 +20,9 @@ from pyomo_robocop.transform.complementarity import ComplementarityError
 
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
 WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9}
+# a solve started from a previous solution with its multipliers (a re-solve, initial_guess=<Result>): Ipopt's
+# warm start, with the barrier parameter near where the previous solve ended
+WARM_RESOLVE = {**WARM_START, "mu_init": 1e-6}
 
 SUFFIXES = {
     "ipopt_zL_out": pe.Suffix.IMPORT,
@@ -45,6 +51,11 @@ def declare_suffixes(model: pe.Block) -> None:
                 _set_direction(existing, pe.Suffix.IMPORT_EXPORT)
         else:
             raise ComplementarityError(f"{model.name}.{name} exists and is not a Suffix; rename it")
+
+
+def has_suffixes(model: pe.Block) -> bool:
+    """Whether ``model`` imports Ipopt's multipliers (its ``dual`` suffix)."""
+    return isinstance(model.component("dual"), pe.Suffix)
 
 
 def carry_multipliers(model: pe.Block) -> None:
@@ -83,3 +94,59 @@ def restore_point(model: pe.Block, variables: list, point: Point) -> None:
         suffix.clear()
         for comp, value in items:
             suffix[comp] = value
+
+
+# -- multipliers kept with a result, for a later solve on the same grid ------------------------------------
+@dataclass
+class Multipliers:
+    """The multipliers of a solved model, by position: ``dual`` over its active rows, ``zL``/``zU`` over its
+    variables (in ``component_data_objects`` order; NaN where Ipopt returned none), and ``grid`` what must agree
+    for the positions to mean the same rows (:func:`~pyomo_robocop.solve.initial_guess.grid_key`)."""
+
+    grid: list
+    dual: Any
+    zL: Any
+    zU: Any
+
+
+def _rows_and_variables(model: pe.Block) -> tuple[list, list]:
+    rows = list(model.component_data_objects(pe.Constraint, active=True, descend_into=True))
+    return rows, list(model.component_data_objects(pe.Var, descend_into=True))
+
+
+def read_multipliers(model: pe.Block, grid: list) -> Multipliers | None:
+    """The multipliers Ipopt returned into ``model``'s suffixes (None when it has no ``dual`` suffix)."""
+    if not has_suffixes(model):
+        return None
+    rows, variables = _rows_and_variables(model)
+
+    def values(suffix: str, comps: list) -> Any:
+        source = model.component(suffix)
+        return np.array([source.get(c, np.nan) if source is not None else np.nan for c in comps], dtype=float)
+
+    zL, zU = values("ipopt_zL_out", variables), values("ipopt_zU_out", variables)
+    return Multipliers(grid, values("dual", rows), zL, zU)
+
+
+def set_multipliers(model: pe.Block, multipliers: Any, grid: list) -> bool:
+    """Put ``multipliers`` (a :class:`Multipliers`, or its dict as ``Result.load`` returns it) into
+    ``model``'s export suffixes when ``grid`` matches theirs; returns whether it did."""
+    if isinstance(multipliers, dict):
+        multipliers = Multipliers(**{k: multipliers[k] for k in ("grid", "dual", "zL", "zU")})
+    if multipliers is None or list(multipliers.grid) != list(grid):
+        return False
+    rows, variables = _rows_and_variables(model)
+    if len(multipliers.dual) != len(rows) or len(multipliers.zL) != len(variables):
+        return False
+    declare_suffixes(model)
+    for name, comps, values in (
+        ("dual", rows, multipliers.dual),
+        ("ipopt_zL_in", variables, multipliers.zL),
+        ("ipopt_zU_in", variables, multipliers.zU),
+    ):
+        suffix = model.component(name)
+        suffix.clear()
+        for comp, value in zip(comps, np.asarray(values, dtype=float)):
+            if np.isfinite(value):
+                suffix[comp] = float(value)
+    return True

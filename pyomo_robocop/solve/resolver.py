@@ -1,0 +1,180 @@
+"""One transcribed model, solved again and again: the re-solve object under MPC and parameter studies.
+
+:class:`Resolver` keeps one :class:`~pyomo_robocop.model.transcription.Transcription` — the same Pyomo model,
+the same components — and between solves changes only *values*: the initial state (:meth:`set_initial_state`),
+a parameter (:meth:`set_parameter`), the bounds of a control, algebraic variable or parameter
+(:meth:`set_bounds`).  Each :meth:`solve` starts from the last solution with its multipliers (Ipopt's warm
+start, :data:`~pyomo_robocop.solve.warm_start.WARM_RESOLVE`) and returns an ordinary
+:class:`~pyomo_robocop.results.Result`.  As Pyomo's persistent solvers and CasADi's ``Opti`` do, the model is
+built once; so is the ``.nl`` file: the initial state is held by bounds (lb = ub = x0, which Ipopt treats as
+fixed) rather than by fixing it, so every change above is one of values, and the δ loop's
+:class:`~pyomo_robocop.solve.nl_cache.NlCache` rewrites only the file's value segments (``nl_writes`` counts
+"full" and "cached" writes).  Every setter checks its input first: a bad call raises and leaves the model as
+it was.
+
+A problem with complementarity pairs re-runs the δ loop (:func:`~pyomo_robocop.solve.mpcc.solve_ocp_mpcc`)
+from the last solution at each :meth:`solve`; the loop keeps its own cache, so each re-solve writes its file
+once in full and splices the later steps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from pyomo_robocop.model.transcription import Transcription
+from pyomo_robocop.problem import ProblemError, bound_number, finite_number
+from pyomo_robocop.results.result import Result
+from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
+from pyomo_robocop.solve.initial_guess import guess_from_result, variable_points
+from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
+from pyomo_robocop.solve.mpcc_options import mpcc_options
+from pyomo_robocop.solve.nl_cache import NlCache
+from pyomo_robocop.solve.trajectory import solve
+from pyomo_robocop.solve.warm_start import WARM_RESOLVE, carry_multipliers, declare_suffixes
+
+
+class Resolver:
+    """Re-solve one transcribed problem after changing values (module docstring).
+
+    ``transcription``: a :class:`Transcription` (``prc.transcribe(problem)``, ``OCP.transcribe()``; or use
+    ``OCP.solver()``).  ``options``: Ipopt options of every solve; ``mpcc``: δ-loop options for a problem with
+    pairs (checked here).  ``executable``: the ipopt to run.  After each solve ``last`` is its Result and
+    ``solves`` counts them.
+    """
+
+    def __init__(
+        self,
+        transcription: Transcription,
+        options: dict[str, Any] | None = None,
+        *,
+        executable: IpoptExecutable | None = None,
+        **mpcc: Any,
+    ):
+        if not isinstance(transcription, Transcription):
+            raise ProblemError(
+                f"Resolver takes a Transcription (prc.transcribe(problem), OCP.transcribe()), got "
+                f"{type(transcription).__name__}; for an OCP use ocp.solver()"
+            )
+        self.transcription = tr = transcription
+        self.pairs = tr.sizes.n_cc > 0
+        if mpcc and not self.pairs:
+            raise ProblemError(
+                f"Resolver: {', '.join(sorted(mpcc))} are options of the δ loop, which runs only for problems "
+                "with complementarity pairs; this problem declares none"
+            )
+        mpcc_options(**mpcc)  # a bad δ-loop option fails here, not at the first solve
+        self.options, self.mpcc = dict(options or {}), mpcc
+        self.executable = executable or find_ipopt()
+        self.names = tr.data.names
+        self._initial = tr.state_vars(tr.points[0])
+        for var in self._initial:  # held by bounds, not fixed: a new x0 is then a change of values only
+            value = float(var.value)
+            var.unfix()
+            var.setlb(value)
+            var.setub(value)
+        declare_suffixes(tr.model)
+        self._cache = None if self.pairs else NlCache(tr.model, self.executable)
+        self.nl_writes: Counter[str] = Counter()
+        self.solves = 0
+        self.last: Result | None = None
+
+    @property
+    def model(self) -> Any:
+        """The Pyomo model (the same object for every solve)."""
+        return self.transcription.model
+
+    # -- values -----------------------------------------------------------------------------------------
+    def set_initial_state(self, x0: Sequence[float] | Mapping[str, float]) -> None:
+        """The initial state x(t_0): n_d numbers in the state order, or ``{name: value}`` for some states."""
+        names = self.names["x"]
+        if isinstance(x0, Mapping):
+            unknown = sorted(set(x0) - set(names))
+            if unknown:
+                raise ProblemError(f"set_initial_state: {unknown} are not states (the states: {', '.join(names)})")
+            values = {names.index(k): finite_number(f"set_initial_state: {k}", v) for k, v in x0.items()}
+        else:
+            try:
+                arr = np.asarray(x0, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ProblemError(f"set_initial_state: {x0!r} must be {len(names)} numbers") from None
+            if arr.size != len(names):
+                raise ProblemError(
+                    f"set_initial_state: {arr.size} values for {len(names)} states ({', '.join(names)})"
+                )
+            values = {i: finite_number(f"set_initial_state: {names[i]}", v) for i, v in enumerate(arr)}
+        for i, value in values.items():
+            self._initial[i].setlb(value)
+            self._initial[i].setub(value)
+            self._initial[i].set_value(value, skip_validation=True)
+
+    def set_parameter(self, name: str, value: float) -> None:
+        """Hold the parameter ``name`` at ``value`` (its bounds lb = ub = value)."""
+        self.set_bounds(name, value, value)
+
+    def set_bounds(self, name: str, lb: float, ub: float) -> None:
+        """New bounds ``lb ≤ name ≤ ub`` (±inf for none) of a control, algebraic variable or parameter at every
+        point.  (A state's bounds at t_0 are its initial state, :meth:`set_initial_state`.)"""
+        kind, index = self._find(name)
+        lo = bound_number(f"set_bounds({name!r}): lb", lb, -math.inf)
+        hi = bound_number(f"set_bounds({name!r}): ub", ub, math.inf)
+        if lo > hi:
+            raise ProblemError(f"set_bounds({name!r}): lb = {lo} > ub = {hi}")
+        if kind == "p":
+            variables = [self.transcription.block.p[index]]
+        else:
+            variables = variable_points(self.transcription, kind, index)[0]
+        for var in variables:
+            var.setlb(None if math.isinf(lo) else lo)
+            var.setub(None if math.isinf(hi) else hi)
+            if var.value is not None and not lo <= var.value <= hi:  # a start inside the new bounds
+                var.set_value(min(max(var.value, lo), hi), skip_validation=True)
+
+    def _find(self, name: str) -> tuple[str, int]:
+        for kind in ("u", "y", "p"):
+            if name in self.names[kind]:
+                return kind, self.names[kind].index(name)
+        if name in self.names["x"]:
+            raise ProblemError(
+                f"set_bounds: {name!r} is a state; a resolver changes the initial state (set_initial_state), "
+                "the bounds of controls, algebraic variables and parameters"
+            )
+        known = [n for kind in ("u", "y", "p") for n in self.names[kind]]
+        raise ProblemError(f"{name!r} is not a control, algebraic variable or parameter ({', '.join(known)})")
+
+    # -- solving ----------------------------------------------------------------------------------------
+    def solve(self, *, initial_guess: Result | None = None, time_limit: float | None = None) -> Result:
+        """Solve from the last solution (the first solve: from the transcription's guess), or from
+        ``initial_guess`` (a Result on any grid, :func:`~pyomo_robocop.solve.initial_guess.guess_from_result`).
+        Returns the :class:`Result`; ``res.info["nl_write"]`` says how its ``.nl`` was made."""
+        tr = self.transcription
+        warm = self.solves > 0
+        if initial_guess is not None:
+            warm = guess_from_result(tr, initial_guess)
+            self._keep_initial_state()
+        elif warm:
+            carry_multipliers(tr.model)
+        if self.pairs:
+            if time_limit is not None:
+                raise ProblemError(
+                    "Resolver.solve: time_limit bounds a solve without pairs; give max_time= (δ loop)"
+                )
+            result = solve_ocp_mpcc(tr, options=self.options, executable=self.executable, **self.mpcc)
+            writes = result.info["trace"]["nl_write"] if len(result.info["trace"]) else []
+            self.nl_writes.update(str(w) for w in writes)
+        else:
+            options = {**WARM_RESOLVE, **self.options} if warm else self.options
+            result = solve(tr, options, self.executable, time_limit=time_limit, nl_source=self._cache)
+            self.nl_writes[result.info["nl_write"]] += 1
+        self.solves += 1
+        self.last = result
+        return result
+
+    def _keep_initial_state(self) -> None:
+        """A guess from a result does not move the initial state: it stays at its bounds."""
+        for var in self._initial:
+            var.set_value(var.lb, skip_validation=True)
