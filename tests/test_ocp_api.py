@@ -142,8 +142,8 @@ def test_a_fractional_or_bad_element_count_is_refused(T):
 
 def test_element_count_and_final_time_are_taken_exactly():
     assert len(prc.OCP(T=10.0, tf=2.5).times) == 11  # 10.0 is a whole number
-    with pytest.raises(prc.ProblemError, match="must be a positive final time"):
-        prc.OCP(T=10, tf=(0.1, 10))  # used to be a raw TypeError from float()
+    # issue 17 item 2: tf=(0.1, 10) used to be a raw TypeError from float(); it is now a free final time
+    assert prc.OCP(T=10, tf=(0.1, 10)).free_tf.init == pytest.approx(5.05)
     with pytest.raises(prc.ProblemError, match="must be a positive final time"):
         prc.OCP(T=10, tf=np.nan)
     with pytest.raises(prc.ProblemError, match="not both"):
