@@ -426,7 +426,7 @@ def is_number(value: Any) -> bool:
 def finite_number(what: str, value: Any) -> float:
     """``value`` as a float; a non-number, NaN or ±inf raises :class:`ProblemError` naming ``what``."""
     if not is_number(value) or not np.isfinite(value):
-        raise ProblemError(f"{what} = {value!r} must be a finite number")
+        raise ProblemError(f"{what} = {_shown(value)} must be a finite number")
     return float(value)
 
 
@@ -435,5 +435,10 @@ def bound_number(what: str, value: Any, default: float) -> float:
     if value is None:
         return default
     if not is_number(value) or np.isnan(value):
-        raise ProblemError(f"{what} = {value!r} must be a number (±inf for none)")
+        raise ProblemError(f"{what} = {_shown(value)} must be a number (±inf for none)")
     return float(value)
+
+
+def _shown(value: Any) -> str:
+    """``value`` for a message: numpy scalars as plain numbers (``nan``, not ``np.float64(nan)``)."""
+    return repr(value.item()) if isinstance(value, np.generic) else repr(value)

@@ -156,7 +156,7 @@ class Resolver:
         if initial_guess is not None:
             warm = guess_from_result(tr, initial_guess)
             self._keep_initial_state()
-        elif warm:
+        elif warm and not self.pairs:  # the δ loop warm-starts its own steps
             carry_multipliers(tr.model)
         if self.pairs:
             if time_limit is not None:

@@ -58,11 +58,20 @@ def has_suffixes(model: pe.Block) -> bool:
     return isinstance(model.component("dual"), pe.Suffix)
 
 
+def _in_model(comp: Any) -> bool:
+    """Whether a suffix key is an active row still in its model (a deleted row's data has no component:
+    e.g. the polishing rows of an earlier δ loop on the same model)."""
+    try:
+        return isinstance(comp, ConstraintData) and comp.active and comp.parent_block() is not None
+    except AttributeError:
+        return False
+
+
 def carry_multipliers(model: pe.Block) -> None:
     """Send the bound multipliers Ipopt returned back in for the next solve; drop duals of rows that are
     not in the next NL file (deactivated or deleted), which the writer would warn about."""
     dual = model.component("dual")
-    stale = [c for c in dual if not (isinstance(c, ConstraintData) and c.active and c.parent_block() is not None)]
+    stale = [c for c in dual if not _in_model(c)]
     for c in stale:
         del dual[c]
     for out, inp in (("ipopt_zL_out", "ipopt_zL_in"), ("ipopt_zU_out", "ipopt_zU_in")):

@@ -1,0 +1,130 @@
+"""Issue 17 item 4: one transcribed model re-solved after its values change — same components, the .nl file
+rewritten in its values only, each answer the fresh solve's."""
+
+import numpy as np
+import pyomo.environ as pe
+import pytest
+
+import pyomo_robocop as prc
+from pyomo_robocop.testing.smooth import InvertedPendulum
+
+REL = 1e-7  # both converge to Ipopt's tol = 1e-6 from different starts; measured 4e-9 apart
+
+
+def _pendulum(T=40, start=0.0, tau=10.0):
+    ocp = prc.OCP(T=T, tf=2.0)
+    ocp.state("theta", lb=-2 * np.pi, ub=2 * np.pi, start=start)
+    ocp.state("omega", lb=-10, ub=10, start=0.0)
+    ocp.control("tau", lb=-tau, ub=tau)
+    ocp.parameter("damping", lb=0.01, ub=0.01, init=0.01)  # a constant the resolver may change
+    ocp.set_der("theta", lambda v: v.omega)
+    ocp.set_der("omega", lambda v: (v.tau - 9.81 * np.sin(v.theta) - v.damping * v.omega) / 9.81)
+    ocp.add_objective(running=lambda v: (v.theta - np.pi) ** 2 + v.omega**2 + 0.01 * v.tau**2)
+    return ocp
+
+
+def _structure(model):
+    return [id(v) for v in model.component_data_objects(pe.Var)] + [
+        id(c) for c in model.component_data_objects(pe.Constraint)
+    ]
+
+
+def test_a_new_initial_state_gives_the_fresh_solve_on_the_same_model():
+    solver = _pendulum().solver()
+    first = solver.solve()
+    model, structure = solver.model, _structure(solver.model)
+    for theta0 in (0.3, -0.2, 0.5):
+        solver.set_initial_state([theta0, 0.0])
+        res = solver.solve()
+        fresh = _pendulum(start=theta0).solve()
+        assert res.status == fresh.status == "optimal", res.message
+        assert res.objective == pytest.approx(fresh.objective, rel=REL)
+        assert res.states["theta"].iloc[0] == theta0
+        assert res.iterations < first.iterations  # warm-started: measured 6–7 against 11
+    assert solver.model is model and _structure(solver.model) == structure  # no component rebuilt
+    assert solver.nl_writes == {"full": 1, "cached": 3}  # the .nl structure written once
+    assert solver.solves == 4 and solver.last is res
+
+
+def test_parameters_and_bounds_change_between_solves():
+    solver = _pendulum().solver()
+    solver.solve()
+    solver.set_parameter("damping", 0.5)
+    solver.set_bounds("tau", -5.0, 5.0)
+    res = solver.solve()
+    fresh_ocp = _pendulum(tau=5.0)
+    fresh_ocp._params[0].lb = fresh_ocp._params[0].ub = fresh_ocp._params[0].init = 0.5
+    fresh = fresh_ocp.solve()
+    assert res.status == "optimal" and res.objective == pytest.approx(fresh.objective, rel=REL)
+    assert res.parameters["damping"] == 0.5 and res.controls["tau"].abs().max() <= 5.0 + 1e-8
+    assert solver.nl_writes["full"] == 1
+
+
+def _bounds(solver):
+    return [(v.lb, v.ub, v.value) for v in solver.model.component_data_objects(pe.Var)]
+
+
+@pytest.mark.parametrize(
+    "change,message",
+    [
+        (lambda s: s.set_initial_state([0.1]), r"1 values for 2 states \(theta, omega\)"),
+        (lambda s: s.set_initial_state([0.1, np.nan]), r"set_initial_state: omega = nan must be a finite number"),
+        (lambda s: s.set_initial_state({"theta": 0.1, "phi": 1}), r"\['phi'\] are not states"),
+        (lambda s: s.set_initial_state("up"), r"'up' must be 2 numbers"),
+        (lambda s: s.set_bounds("tau", 1.0, -1.0), r"set_bounds\('tau'\): lb = 1.0 > ub = -1.0"),
+        (lambda s: s.set_bounds("tau", np.nan, 1.0), r"set_bounds\('tau'\): lb = nan must be a number"),
+        (lambda s: s.set_bounds("theta", 0, 1), r"'theta' is a state; a resolver changes the initial state"),
+        (lambda s: s.set_parameter("mass", 1.0), r"'mass' is not a control, algebraic variable or parameter"),
+    ],
+)
+def test_bad_input_raises_and_leaves_the_model_as_it_was(change, message):
+    solver = _pendulum(T=5).solver()
+    before = _bounds(solver)
+    with pytest.raises(prc.ProblemError, match=message):
+        change(solver)
+    assert _bounds(solver) == before
+
+
+def test_a_class_problem_and_a_free_final_time(example_script):
+    # the class protocol: prc.Resolver over prc.transcribe(...)
+    solver = prc.Resolver(prc.transcribe(InvertedPendulum(T=40)))
+    assert solver.solve().objective == pytest.approx(
+        prc.solve(prc.transcribe(InvertedPendulum(T=40))).objective, rel=REL
+    )
+    # minimum time from x(0) = 0.5 to rest at 1: t_f = 2·sqrt(0.5), exact on an even T (the example's note)
+    solver = example_script("min_time_double_integrator").double_integrator(T=40).solver()
+    assert solver.solve().parameters["tf"] == pytest.approx(2.0, rel=1e-5)
+    solver.set_initial_state({"x": 0.5})
+    res = solver.solve()
+    assert res.status == "optimal" and res.parameters["tf"] == pytest.approx(2 * np.sqrt(0.5), rel=1e-5)
+    assert solver.nl_writes == {"full": 1, "cached": 1}
+
+
+def test_a_problem_with_pairs_reruns_the_delta_loop():
+    def vbp(x0):
+        ocp = prc.OCP(T=20, tf=1.0)
+        ocp.state("x", start=x0)
+        ocp.control("u")
+        ocp.algebraic("v", lb=0.0)
+        ocp.algebraic("w", lb=0.0)
+        ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
+        ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
+        ocp.complementarity("v", "w")
+        ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
+        return ocp
+
+    solver = vbp(1.0).solver()
+    assert solver.solve().status == "optimal"
+    solver.set_initial_state([-0.5])
+    res, fresh = solver.solve(), vbp(-0.5).solve()
+    assert res.status == fresh.status == "optimal", res.message
+    assert res.info["residual"] <= 1e-8 and res.objective == pytest.approx(fresh.objective, rel=1e-6)
+
+
+def test_the_resolver_checks_what_it_is_given():
+    with pytest.raises(prc.ProblemError, match="Resolver takes a Transcription"):
+        prc.Resolver(InvertedPendulum(T=5))
+    with pytest.raises(prc.ProblemError, match="options of the δ loop"):
+        prc.Resolver(prc.transcribe(InvertedPendulum(T=5)), rule="linear")
+    with pytest.raises(TypeError, match=r"OCP.solver\(\) got unexpected keyword argument\(s\) 'warm'"):
+        _pendulum(T=5).solver(warm=True)
