@@ -150,7 +150,8 @@ class Resolver:
     def solve(self, *, initial_guess: Result | None = None, time_limit: float | None = None) -> Result:
         """Solve from the last solution (the first solve: from the transcription's guess), or from
         ``initial_guess`` (a Result on any grid, :func:`~pyomo_robocop.solve.initial_guess.guess_from_result`).
-        Returns the :class:`Result`; ``res.info["nl_write"]`` says how its ``.nl`` was made."""
+        Returns the :class:`Result`; ``res.info["nl_write"]`` says how its ``.nl`` was made, ``res.timing`` holds
+        the transcription's build time only for the first solve."""
         tr = self.transcription
         warm = self.solves > 0
         if initial_guess is not None:
@@ -170,6 +171,9 @@ class Resolver:
             options = {**WARM_RESOLVE, **self.options} if warm else self.options
             result = solve(tr, options, self.executable, time_limit=time_limit, nl_source=self._cache)
             self.nl_writes[result.info["nl_write"]] += 1
+        if self.solves:  # the model was built once, before the first solve: its build time is not this one's
+            for phase in tr.timing:
+                result.timing.pop(phase, None)
         self.solves += 1
         self.last = result
         return result
