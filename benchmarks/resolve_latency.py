@@ -5,7 +5,8 @@
 The 40-element pendulum swing-up (2 s horizon, the OCP verbs) is solved ``--repeats`` times each way,
 interleaved in one process, for initial angles θ0 drawn in [-0.5, 0.5] (the same draw for both ways):
 
-* ``fresh``    — ``OCP(...)`` declared, transcribed and solved from its guess (what a user does without a resolver);
+* ``fresh``    — ``OCP(...)`` declared, transcribed and solved from its guess (what a user does without a
+  resolver);
 * ``resolver`` — ``solver.set_initial_state([θ0, 0])`` then ``solver.solve()``: the same Pyomo model, the ``.nl``
   rewritten in its value segments (``NlCache``), warm-started from the last solution with its multipliers.
 
@@ -28,17 +29,11 @@ import pandas as pd
 from common import RESULTS, md_table
 
 import pyomo_robocop as prc
+from pyomo_robocop.testing.ocps import pendulum_ocp
 
 
 def pendulum(T: int, theta0: float = 0.0) -> prc.OCP:
-    ocp = prc.OCP(T=T, tf=2.0)
-    ocp.state("theta", lb=-2 * np.pi, ub=2 * np.pi, start=theta0)
-    ocp.state("omega", lb=-10, ub=10, start=0.0)
-    ocp.control("tau", lb=-10, ub=10)
-    ocp.set_der("theta", lambda v: v.omega)
-    ocp.set_der("omega", lambda v: (v.tau - 9.81 * np.sin(v.theta) - 0.01 * v.omega) / 9.81)
-    ocp.add_objective(running=lambda v: (v.theta - np.pi) ** 2 + v.omega**2 + 0.01 * v.tau**2)
-    return ocp
+    return pendulum_ocp(T=T, tf=2.0, theta0=theta0)
 
 
 def _row(way: str, seconds: float, build: float, res: prc.Result) -> dict:
@@ -85,7 +80,9 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     df = run(args.T, args.repeats)
-    medians = df.groupby("way")[["seconds", "build", "nl_write", "process", "ipopt", "rest", "iterations"]].median()
+    medians = df.groupby("way")[
+        ["seconds", "build", "nl_write", "process", "ipopt", "rest", "iterations"]
+    ].median()
     print(f"pendulum T = {args.T}, {args.repeats} interleaved pairs, load {os.getloadavg()[0]:.2f}; medians (s):")
     print(md_table(medians.round(4)))
     ratio = statistics.median(df[df.way == "fresh"].seconds) / statistics.median(df[df.way == "resolver"].seconds)

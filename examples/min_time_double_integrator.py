@@ -10,29 +10,16 @@ values exactly when every switch falls on an element boundary: T even for t_f = 
 2.05 (0.8 : 0.45 : 0.8 = 16 : 9 : 16 elements); the default T = 82 does both, and the remaining error is
 Ipopt's tolerance (≈ 4e-6 relative at tol = 1e-6, 6e-9 at tol = 1e-10).  On another T the error is O(1/T).
 
-Run from the repository root: ``python examples/min_time_double_integrator.py``.
+The problem, stated with the OCP verbs, is ``pyomo_robocop.testing.ocps.double_integrator`` (also written
+out in docs/guide/free-final-time.md).  Run from the repository root:
+``python examples/min_time_double_integrator.py``.
 """
 
 from __future__ import annotations
 
-import numpy as np
-
-import pyomo_robocop as prc
+from pyomo_robocop.testing.ocps import double_integrator  # the OCP verbs: state, control, set_der, ...
 
 EXACT = {None: 2.0, 0.8: 1 / 0.8 + 0.8}  # t_f for the speed bound None (none) and 0.8
-
-
-def double_integrator(T: int = 82, vmax: float | None = None) -> prc.OCP:
-    """The minimum-time problem on T elements, with |v| ≤ vmax when given."""
-    speed = np.inf if vmax is None else vmax
-    ocp = prc.OCP(T=T, tf=(0.1, 10.0), tf_init=3.0)  # t_f is a decision in [0.1, 10], guess 3
-    ocp.state("x", start=0.0, end=1.0, init=lambda t: t / 3.0)  # a guess as a function of time
-    ocp.state("v", lb=-speed, ub=speed, start=0.0, end=0.0)
-    ocp.control("u", lb=-1.0, ub=1.0)
-    ocp.set_der("x", lambda v: v.v)
-    ocp.set_der("v", lambda v: v.u)
-    ocp.add_objective(terminal=lambda v: v.tf)  # minimum time: v.tf is the final time
-    return ocp
 
 
 def main(T: int = 82, options: dict | None = None) -> dict:

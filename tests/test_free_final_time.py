@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pyomo_robocop as prc
+from pyomo_robocop.testing.ocps import double_integrator, vbp_ocp
 
 
 def test_the_example_reaches_both_closed_forms(example_script, capsys):
@@ -22,14 +23,13 @@ def test_the_example_reaches_both_closed_forms(example_script, capsys):
     assert u[u.index < 0.9].min() > 1 - 1e-4 and u[u.index > 1.1].max() < -1 + 1e-4
 
 
-def test_the_exact_value_at_a_tight_tolerance(example_script):
-    ns = example_script("min_time_double_integrator")
-    res = ns.double_integrator(82, 0.8).solve(options={"tol": 1e-10})
+def test_the_exact_value_at_a_tight_tolerance():
+    res = double_integrator(82, 0.8).solve(options={"tol": 1e-10})
     assert res.parameters["tf"] == pytest.approx(2.05, rel=1e-7)  # measured 6e-9
 
 
-def test_results_are_indexed_by_physical_time(example_script):
-    res = example_script("min_time_double_integrator").double_integrator(40).solve()
+def test_results_are_indexed_by_physical_time():
+    res = double_integrator(40).solve()
     tf = res.parameters["tf"]
     assert res.info["tf"] == tf
     for frame in (res.states, res.derivatives, res.controls):
@@ -57,7 +57,7 @@ def test_v_t_is_the_physical_time():
     assert res.final_state[0] == pytest.approx(1.5**2 * (T + 1) / (2 * T), rel=1e-9)
 
 
-def test_rate_bounds_hold_for_the_physical_rate(example_script):
+def test_rate_bounds_hold_for_the_physical_rate():
     # |x'| <= 0.8 as a rate bound (a slack on the physical rate v) is the speed bound of the example
     ocp = prc.OCP(T=82, tf=(0.1, 10.0), tf_init=3.0)
     ocp.state("x", start=0.0, end=1.0, rate=(-0.8, 0.8))
@@ -73,28 +73,15 @@ def test_rate_bounds_hold_for_the_physical_rate(example_script):
     assert list(res.info["slacks"].columns)[:2] == ["tau", "rate#x"]  # the package's slack, not the user's
 
 
-def _vbp(**horizon):
-    ocp = prc.OCP(T=20, **horizon)
-    ocp.state("x", start=1.0)
-    ocp.control("u")
-    ocp.algebraic("v", lb=0.0)
-    ocp.algebraic("w", lb=0.0)
-    ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
-    ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
-    ocp.complementarity("v", "w")
-    ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
-    return ocp
-
-
 def test_complementarity_pairs_keep_a_free_final_time():
     # VBP example 1 (spec §6.11) with t_f in [0.5, 1]: the δ loop runs on the scaled problem with its pair; the
     # optimum puts t_f at its upper bound (measured 1 - 1.3e-8), where the NLP is the fixed horizon's
-    res = _vbp(tf=(0.5, 1.0), tf_init=0.8).solve()
+    res = vbp_ocp(T=20, tf=(0.5, 1.0), tf_init=0.8).solve()
     assert res.status == "optimal", res.message
     assert res.info["residual"] <= 1e-8
     assert res.parameters["tf"] == pytest.approx(1.0, abs=1e-6)
     assert res.states.index[-1] == pytest.approx(res.parameters["tf"], rel=1e-12)
-    fixed = _vbp(tf=1.0).solve()
+    fixed = vbp_ocp(T=20, tf=1.0).solve()
     assert res.objective == pytest.approx(fixed.objective, rel=1e-6)
 
 

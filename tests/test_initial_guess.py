@@ -7,17 +7,11 @@ import pytest
 
 import pyomo_robocop as prc
 from pyomo_robocop.solve.initial_guess import guess_from_result, variable_points
+from pyomo_robocop.testing.ocps import double_integrator, pendulum_ocp, vbp_ocp
 
 
-def _pendulum(T=40, start=0.0, **declared):
-    ocp = prc.OCP(T=T, tf=2.0)
-    ocp.state("theta", lb=-2 * np.pi, ub=2 * np.pi, start=start, init=declared.get("theta", 0.0))
-    ocp.state("omega", lb=-10, ub=10, start=0.0, init=declared.get("omega", 0.0))
-    ocp.control("tau", lb=-10, ub=10, init=declared.get("tau", 0.0))
-    ocp.set_der("theta", lambda v: v.omega)
-    ocp.set_der("omega", lambda v: (v.tau - 9.81 * np.sin(v.theta) - 0.01 * v.omega) / 9.81)
-    ocp.add_objective(running=lambda v: (v.theta - np.pi) ** 2 + v.omega**2 + 0.01 * v.tau**2)
-    return ocp
+def _pendulum(T=40, **init):
+    return pendulum_ocp(T=T, tf=2.0, **init)
 
 
 def _values(tr, kind, i):
@@ -116,10 +110,9 @@ def test_a_coarser_result_is_interpolated_onto_the_new_grid():
     assert res.objective == pytest.approx(fresh.objective, rel=1e-6)
 
 
-def test_a_free_final_time_result_guesses_a_finer_grid(example_script):
-    ns = example_script("min_time_double_integrator")
-    coarse = ns.double_integrator(T=10).solve()
-    fine = ns.double_integrator(T=82)
+def test_a_free_final_time_result_guesses_a_finer_grid():
+    coarse = double_integrator(T=10).solve()
+    fine = double_integrator(T=82)
     tr = fine.transcribe()
     guess_from_result(tr, coarse)
     assert tr.final_time_var.value == coarse.parameters["tf"]
@@ -131,20 +124,8 @@ def test_a_free_final_time_result_guesses_a_finer_grid(example_script):
 
 
 def test_a_problem_with_pairs_starts_from_a_result():
-    def vbp(T):
-        ocp = prc.OCP(T=T, tf=1.0)
-        ocp.state("x", start=1.0)
-        ocp.control("u")
-        ocp.algebraic("v", lb=0.0)
-        ocp.algebraic("w", lb=0.0)
-        ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
-        ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
-        ocp.complementarity("v", "w")
-        ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
-        return ocp
-
-    coarse = vbp(10).solve()
-    res, fresh = vbp(20).solve(initial_guess=coarse), vbp(20).solve()
+    coarse = vbp_ocp(T=10).solve()
+    res, fresh = vbp_ocp(T=20).solve(initial_guess=coarse), vbp_ocp(T=20).solve()
     assert res.status == fresh.status == "optimal"
     assert res.objective == pytest.approx(fresh.objective, rel=1e-6)
 

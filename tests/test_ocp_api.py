@@ -5,19 +5,13 @@ import pyomo.environ as pe
 import pytest
 
 import pyomo_robocop as prc
+from pyomo_robocop.testing.ocps import pendulum_ocp
 from pyomo_robocop.testing.smooth import PENDULUM_REFERENCE as REFERENCE
 from pyomo_robocop.testing.smooth import InvertedPendulum
 
 
 def _pendulum():
-    ocp = prc.OCP(T=150, tf=7.5)
-    ocp.state("theta", lb=-2 * np.pi, ub=2 * np.pi, start=0.0)
-    ocp.state("omega", lb=-10, ub=10, start=0.0)
-    ocp.control("tau", lb=-10, ub=10)
-    ocp.set_der("theta", lambda v: v.omega)
-    ocp.set_der("omega", lambda v: (v.tau - 9.81 * np.sin(v.theta) - 0.01 * v.omega) / 9.81)
-    ocp.add_objective(running=lambda v: (v.theta - np.pi) ** 2 + v.omega**2 + 0.01 * v.tau**2)
-    return ocp
+    return pendulum_ocp()  # the swing-up of examples/pendulum.py with the OCP verbs, T = 150, tf = 7.5
 
 
 def test_pendulum_matches_the_class_protocol(ipopt):
@@ -67,16 +61,9 @@ def test_bad_declarations():
 def test_complementarity_pairs_go_through_the_delta_loop(ipopt):
     # VBP example 1 (spec §6.11) stated with the OCP verbs, against the class in examples/vbp.py, same grid
     from pyomo_robocop.testing.contacts import VBPExample
+    from pyomo_robocop.testing.ocps import vbp_ocp
 
-    ocp = prc.OCP(T=100, tf=1.0)
-    ocp.state("x", start=1.0)
-    ocp.control("u")
-    ocp.algebraic("v", lb=0.0)
-    ocp.algebraic("w", lb=0.0)
-    ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
-    ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
-    ocp.complementarity("v", "w")
-    ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
+    ocp = vbp_ocp(T=100)
     res = ocp.solve()
     ref = prc.solve_ocp_mpcc(prc.transcribe(VBPExample(1, T=100)))
     assert res.status == ref.status == "optimal"

@@ -6,21 +6,14 @@ import pyomo.environ as pe
 import pytest
 
 import pyomo_robocop as prc
+from pyomo_robocop.testing.ocps import double_integrator, pendulum_ocp, vbp_ocp
 from pyomo_robocop.testing.smooth import InvertedPendulum
 
 REL = 1e-7  # both converge to Ipopt's tol = 1e-6 from different starts; measured 4e-9 apart
 
 
-def _pendulum(T=40, start=0.0, tau=10.0):
-    ocp = prc.OCP(T=T, tf=2.0)
-    ocp.state("theta", lb=-2 * np.pi, ub=2 * np.pi, start=start)
-    ocp.state("omega", lb=-10, ub=10, start=0.0)
-    ocp.control("tau", lb=-tau, ub=tau)
-    ocp.parameter("damping", lb=0.01, ub=0.01, init=0.01)  # a constant the resolver may change
-    ocp.set_der("theta", lambda v: v.omega)
-    ocp.set_der("omega", lambda v: (v.tau - 9.81 * np.sin(v.theta) - v.damping * v.omega) / 9.81)
-    ocp.add_objective(running=lambda v: (v.theta - np.pi) ** 2 + v.omega**2 + 0.01 * v.tau**2)
-    return ocp
+def _pendulum(T=40, start=0.0, tau=10.0, damping=0.01):
+    return pendulum_ocp(T=T, tf=2.0, theta0=start, tau_max=tau, damping=damping)
 
 
 def _structure(model):
@@ -52,9 +45,7 @@ def test_parameters_and_bounds_change_between_solves():
     solver.set_parameter("damping", 0.5)
     solver.set_bounds("tau", -5.0, 5.0)
     res = solver.solve()
-    fresh_ocp = _pendulum(tau=5.0)
-    fresh_ocp._params[0].lb = fresh_ocp._params[0].ub = fresh_ocp._params[0].init = 0.5
-    fresh = fresh_ocp.solve()
+    fresh = _pendulum(tau=5.0, damping=0.5).solve()
     assert res.status == "optimal" and res.objective == pytest.approx(fresh.objective, rel=REL)
     assert res.parameters["damping"] == 0.5 and res.controls["tau"].abs().max() <= 5.0 + 1e-8
     assert solver.nl_writes["full"] == 1
@@ -85,14 +76,14 @@ def test_bad_input_raises_and_leaves_the_model_as_it_was(change, message):
     assert _bounds(solver) == before
 
 
-def test_a_class_problem_and_a_free_final_time(example_script):
+def test_a_class_problem_and_a_free_final_time():
     # the class protocol: prc.Resolver over prc.transcribe(...)
     solver = prc.Resolver(prc.transcribe(InvertedPendulum(T=40)))
     assert solver.solve().objective == pytest.approx(
         prc.solve(prc.transcribe(InvertedPendulum(T=40))).objective, rel=REL
     )
     # minimum time from x(0) = 0.5 to rest at 1: t_f = 2·sqrt(0.5), exact on an even T (the example's note)
-    solver = example_script("min_time_double_integrator").double_integrator(T=40).solver()
+    solver = double_integrator(T=40).solver()
     assert solver.solve().parameters["tf"] == pytest.approx(2.0, rel=1e-5)
     solver.set_initial_state({"x": 0.5})
     res = solver.solve()
@@ -101,22 +92,10 @@ def test_a_class_problem_and_a_free_final_time(example_script):
 
 
 def test_a_problem_with_pairs_reruns_the_delta_loop():
-    def vbp(x0):
-        ocp = prc.OCP(T=20, tf=1.0)
-        ocp.state("x", start=x0)
-        ocp.control("u")
-        ocp.algebraic("v", lb=0.0)
-        ocp.algebraic("w", lb=0.0)
-        ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
-        ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
-        ocp.complementarity("v", "w")
-        ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
-        return ocp
-
-    solver = vbp(1.0).solver()
+    solver = vbp_ocp(T=20).solver()
     assert solver.solve().status == "optimal"
     solver.set_initial_state([-0.5])
-    res, fresh = solver.solve(), vbp(-0.5).solve()
+    res, fresh = solver.solve(), vbp_ocp(T=20, x0=-0.5).solve()
     assert res.status == fresh.status == "optimal", res.message
     assert res.info["residual"] <= 1e-8 and res.objective == pytest.approx(fresh.objective, rel=1e-6)
 

@@ -5,6 +5,7 @@
     collisions      CarParking, PushingObstacles, PushingMinTime (spec §6.6, §6.7, §6.9)
     learned_models  BeltDriveSubtask1/2, NeuralPendulum, MazeGP (spec §6.12-§6.14)
     mpcc_problems   MPCC test problems with known optima (MacMPEC and closed forms)
+    ocps            pendulum_ocp, vbp_ocp, double_integrator: problems stated with the OCP verbs
 
 Each ``*_REFERENCE`` holds the reference's results; the example scripts under ``examples/`` solve them.
 """
