@@ -198,23 +198,18 @@ class FreeTimeTranscription(Transcription):
         """``result`` (of this transcription) in physical time: every frame's index ``time`` = t_f·τ with the
         column ``tau`` first, derivatives as physical rates dx/dt; ``info["tf"]`` the final time."""
         tf = float(result.parameters[FINAL_TIME])
-        for name in ("states", "derivatives", "algebraic", "controls"):
-            df = getattr(result, name)
-            tau = df.index.to_numpy(dtype=float)
-            df.insert(0, "tau", tau)
-            df.index = pd_index(tf * tau)
+        # the trajectories, the pairs' frame (where the Result has one) and the package's slacks
+        frames = [getattr(result, name, None) for name in ("states", "derivatives", "algebraic", "controls")]
+        frames += [getattr(result, "complementarity", None), result.info.get("slacks")]
+        for df in frames:
+            if isinstance(df, pd.DataFrame):
+                tau = df.index.to_numpy(dtype=float)
+                df.insert(0, "tau", tau)
+                df.index = pd.Index(tf * tau, name="time", dtype=float)
         rates = [f"d{n}" for n in result.names.get("x", [])]
         result.derivatives[rates] = result.derivatives[rates] / tf
-        slacks = result.info.get("slacks")
-        if slacks is not None:
-            slacks.insert(0, "tau", slacks.index.to_numpy(dtype=float))
-            slacks.index = pd_index(tf * slacks["tau"].to_numpy())
         result.info["tf"] = tf
         return result
-
-
-def pd_index(times: np.ndarray) -> pd.Index:
-    return pd.Index(times, name="time", dtype=float)
 
 
 class _Values:
