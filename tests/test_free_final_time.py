@@ -111,5 +111,6 @@ def test_the_final_time_name_is_taken_only_when_free():
     with pytest.raises(prc.ProblemError, match=r"'tf' is taken: with a free final time v.tf is t_f"):
         prc.OCP(T=10, tf=(1, 2)).parameter("tf")
     prc.OCP(T=10, tf=1.0).parameter("tf", lb=0.1, ub=2)  # a fixed horizon: the user's own time scale
+    assert prc.OCP(T=10, tf=np.array([1.0, 3.0])).free_tf == prc.OCP(T=10, tf=[1.0, 3.0]).free_tf
     with pytest.raises(prc.ProblemError, match="not both"):
         prc.OCP([0.0, 1.0], tf_init=1.0)

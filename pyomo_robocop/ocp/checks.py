@@ -46,6 +46,8 @@ def final_time(tf: Any, tf_init: Any = None) -> float | FreeTime:
                 "tf_init, or give tf=(lb, ub) to make the final time a decision"
             )
         return float(tf)
+    if isinstance(tf, np.ndarray) and tf.ndim == 1:
+        tf = tuple(tf.tolist())
     if not isinstance(tf, (tuple, list)) or len(tf) != 2:
         raise ProblemError(
             f"tf = {tf!r} must be a positive final time (a number) or (lb, ub) for a free final time"
