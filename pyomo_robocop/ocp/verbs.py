@@ -40,8 +40,17 @@ import numpy as np
 
 from pyomo_robocop.model import Transcription, transcribe
 from pyomo_robocop.ocp.adapter import FINAL_TIME, FreeTimeTranscription, ProtocolAdapter
-from pyomo_robocop.ocp.checks import FreeTime, Guess, bound, element_count, final_time, finite, guess, guess_values
-from pyomo_robocop.ocp.checks import interval as _interval
+from pyomo_robocop.ocp.checks import (
+    FreeTime,
+    Guess,
+    bound,
+    element_count,
+    final_time,
+    finite,
+    guess,
+    guess_values,
+    interval,
+)
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.results import Result
 from pyomo_robocop.solve import solve, solve_ocp_mpcc
@@ -52,7 +61,6 @@ from pyomo_robocop.solve.warm_start import WARM_RESOLVE, declare_suffixes
 
 # the keywords OCP.solve hands to the δ loop (solve_ocp_mpcc): its options, a preset and the relaxation
 LOOP_KEYWORDS = frozenset(_LOOP_CONFIG.keys()) | {"preset", "relaxation"}
-_bound, _finite = bound, finite
 
 
 @dataclass
@@ -115,7 +123,7 @@ class OCP:
 
     def _variable(self, kind: str, name: str, lb, ub, init) -> _Variable:
         self._check_name(name)
-        lb, ub = _bound(f"{kind} {name!r}: lb", lb, -np.inf), _bound(f"{kind} {name!r}: ub", ub, np.inf)
+        lb, ub = bound(f"{kind} {name!r}: lb", lb, -np.inf), bound(f"{kind} {name!r}: ub", ub, np.inf)
         if lb > ub:
             raise ProblemError(f"{kind} {name!r}: lb = {lb} > ub = {ub}")
         return _Variable(name, lb, ub, guess(f"{kind} {name!r}: init", init))
@@ -131,9 +139,9 @@ class OCP:
         of time ``init(t)`` (evaluated at every point)."""
         var = self._variable("state", name, lb, ub, init)
         if start is not None:
-            start = _finite(f"state {name!r}: start", start)
-        rate = _interval(f"state {name!r}: rate", rate)
-        end = _interval(
+            start = finite(f"state {name!r}: start", start)
+        rate = interval(f"state {name!r}: rate", rate)
+        end = interval(
             f"state {name!r}: end", (lb, ub) if end is None else (end, end) if np.isscalar(end) else end
         )
         if end[0] > var.ub or end[1] < var.lb:
@@ -157,7 +165,7 @@ class OCP:
     def parameter(self, name: str, lb=-np.inf, ub=np.inf, init=0.0):
         """A time-invariant decision variable; ``init`` a number.  (A constant to change between re-solves:
         ``lb = ub`` here, then :meth:`Resolver.set_parameter`.)"""
-        return self._declare(self._params, "parameter", name, lb, ub, _finite(f"parameter {name!r}: init", init))
+        return self._declare(self._params, "parameter", name, lb, ub, finite(f"parameter {name!r}: init", init))
 
     def set_der(self, state: str, rhs: Callable, replace: bool = False):
         """d(state)/dt = rhs(v); a state has one derivative: a second call raises unless ``replace=True``."""
@@ -182,7 +190,7 @@ class OCP:
         if lb is None and ub is None:
             self._equations.append((label, g, None))
             return
-        lo, hi = _bound(f"{label}: lb", lb, -np.inf), _bound(f"{label}: ub", ub, np.inf)
+        lo, hi = bound(f"{label}: lb", lb, -np.inf), bound(f"{label}: ub", ub, np.inf)
         if lo > hi:
             raise ProblemError(f"subject_to: lb = {lb} > ub = {ub}")
         # a bounded slack s with g(v) - s = 0 (spec §1.6): the package's own, reported apart from the user's
