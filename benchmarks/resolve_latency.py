@@ -10,9 +10,10 @@ interleaved in one process, for initial angles θ0 drawn in [-0.5, 0.5] (the sam
 * ``resolver`` — ``solver.set_initial_state([θ0, 0])`` then ``solver.solve()``: the same Pyomo model, the ``.nl``
   rewritten in its value segments (``NlCache``), warm-started from the last solution with its multipliers.
 
-Each solve's wall time is split as ``build`` (declare + transcribe; 0 for the resolver), ``nl_write``,
-``process`` (the ipopt child: start, ASL read, Ipopt, ``.sol`` write), ``ipopt`` (Ipopt's own total as it
-prints it), ``rest`` (reading the ``.sol``, the Result).  Prints the medians and ``ratio`` = fresh / resolver,
+Each solve's wall time is split as ``build`` (declare + build + discretise; 0 for the resolver),
+``nl_write``, ``process`` (the ipopt child: start, ASL read, Ipopt, ``.sol`` write), ``ipopt`` (Ipopt's own
+total as it prints it, inside ``process``), ``rest`` (placing the guess, the run's folder, reading the
+``.sol``, the multipliers, the Result).  Prints the medians and ``ratio`` = fresh / resolver,
 and checks every pair of objectives agrees to 1e-7 (relative).  Writes ``resolve_latency.csv``.
 """
 
@@ -61,9 +62,11 @@ def run(T: int, repeats: int) -> pd.DataFrame:
     for theta0 in rng.uniform(-0.5, 0.5, repeats):
         start = time.perf_counter()
         ocp = pendulum(T, float(theta0))
+        declared = time.perf_counter() - start
         fresh = ocp.solve()
         seconds = time.perf_counter() - start
-        rows.append(_row("fresh", seconds, seconds - fresh.timing["solve_total"], fresh))
+        build = declared + fresh.timing["build"] + fresh.timing["discretise"]
+        rows.append(_row("fresh", seconds, build, fresh))
         start = time.perf_counter()
         solver.set_initial_state([float(theta0), 0.0])
         again = solver.solve()
