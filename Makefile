@@ -8,7 +8,7 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.robocop-installed
 export MPLBACKEND ?= Agg
 
-.PHONY: setup ipopt demo test compare lint clean
+.PHONY: setup ipopt demo test test-slow compare lint clean
 
 setup: $(STAMP) ipopt
 
@@ -17,7 +17,7 @@ $(PY):
 
 # the comparison notebooks (CasADi) are part of the test suite, so `make test` installs that extra too
 $(STAMP): setup.cfg pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare,distributed,sim]'
 	touch $@
 
 ipopt: | $(PY)
@@ -28,6 +28,10 @@ demo: setup
 
 test: setup
 	$(PY) -m pytest -q tests
+
+# the long cases the suite runs in a short version (marked `slow`)
+test-slow: setup
+	$(PY) -m pytest -q -m slow tests
 
 compare: setup
 	$(PY) comparisons/run_all.py
