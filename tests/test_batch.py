@@ -141,3 +141,15 @@ def test_sweep_example_end_to_end(ipopt, example_script, tmp_path, capsys):
     assert (tmp_path / "sweep.png").stat().st_size > 0
     assert len(pd.read_parquet(tmp_path / "sweep.parquet")) == 9
     assert "9 cases in" in capsys.readouterr().out
+
+
+def test_warm_start_chains_neighbours(ipopt, serial):
+    """Ordered by similarity and seeded from the neighbour: same optima, fewer Ipopt iterations in total."""
+    warm = prc.solve_many(pendulum_from, CASES, warm_start=True)
+    assert (warm.status == "optimal").all()
+    assert np.allclose(warm.objective, serial.objective, rtol=1e-6, atol=0)
+    assert warm.seeded.sum() == len(CASES) - 1  # every case but the chain's first
+    assert warm.iterations.sum() < serial.iterations.sum()
+    pooled = prc.solve_many(pendulum_from, CASES, warm_start=True, executor="processes", workers=2)
+    assert np.allclose(pooled.objective, serial.objective, rtol=1e-6, atol=0)
+    assert pooled.seeded.sum() == len(CASES) - 4  # 2·workers = 4 chains (for balance), each seeded after its first

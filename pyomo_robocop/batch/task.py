@@ -24,8 +24,10 @@ from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import has_hook
 from pyomo_robocop.results import Result
+from pyomo_robocop.solve.initial_guess import guess_from_result
 from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
 from pyomo_robocop.solve.trajectory import solve
+from pyomo_robocop.solve.warm_start import WARM_RESOLVE, declare_suffixes
 from pyomo_robocop.transform.collision_records import get_collision
 
 
@@ -83,11 +85,11 @@ def run_chunk(make_problem: Any, cases: list[dict[str, Any]], keys: list[str], s
             Path(settings.marker_dir, f"{key}.done").touch()
         if outcome.status == "optimal" and outcome.result is not None:
             previous = outcome.result
-        if not settings.keep_results and not settings.warm_start:
-            outcome.result = None
         outcomes.append(outcome)
-    if not settings.keep_results:
-        for outcome in outcomes:
+    for outcome in outcomes:  # what goes back: no multipliers (the chain's business), no Result if not kept
+        if outcome.result is not None:
+            outcome.result.info.pop("multipliers", None)
+        if not settings.keep_results:
             outcome.result = None
     return outcomes
 
@@ -139,20 +141,21 @@ def solve_problem(problem: Any, settings: Settings, seed: Result | None) -> tupl
             f"make_problem returned a {type(problem).__name__}; it must return a problem class instance "
             "(the PyRoboCOP protocol), a prc.OCP or a prc.Transcription"
         )
-    seeded = seed is not None and seed_transcription(tr, seed)
-    if tr.sizes.n_cc or get_collision(tr.block):
+    pairs = bool(tr.sizes.n_cc or get_collision(tr.block))
+    if settings.warm_start and not pairs:
+        declare_suffixes(tr.model)  # the result keeps Ipopt's multipliers for the next case of the chain
+    # the neighbour's solution, interpolated onto this grid (with its multipliers where the grids match)
+    warm = guess_from_result(tr, seed) if seed is not None else False
+    seeded = seed is not None
+    if pairs:
         mpcc = {"progress": False, **settings.mpcc}  # no per-step lines from workers
         if settings.time_limit is not None:
             mpcc.setdefault("max_time", settings.time_limit)
         if settings.options:
             mpcc.setdefault("options", dict(settings.options))
         return solve_ocp_mpcc(tr, **mpcc), seeded
-    return solve(tr, settings.options or None, time_limit=settings.time_limit), seeded
-
-
-def seed_transcription(tr: Transcription, seed: Result) -> bool:
-    """Start ``tr`` from ``seed``'s trajectories where the grids agree; True when it was seeded."""
-    return False
+    options = {**WARM_RESOLVE, **settings.options} if warm else settings.options
+    return solve(tr, options or None, time_limit=settings.time_limit), seeded
 
 
 def compact(result: Result) -> Result:
