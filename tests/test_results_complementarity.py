@@ -87,3 +87,22 @@ def test_none_without_pairs(ipopt):
     assert res.complementarity is None
     with pytest.raises(NoPairsError, match="no complementarity pairs"):
         res.plot_complementarity()
+
+
+def test_free_final_time_indexes_the_pairs_by_physical_time(ipopt):
+    ocp = prc.OCP(T=20, tf=(0.5, 2.0), tf_init=1.0)
+    ocp.state("x", start=1.0)
+    ocp.control("u")
+    ocp.algebraic("v", lb=0.0)
+    ocp.algebraic("w", lb=0.0)
+    ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
+    ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
+    ocp.complementarity("v", "w")
+    ocp.add_objective(running=lambda s: s.x**2 + s.u**2, terminal=lambda s: 0.5 * s.tf)
+    res = ocp.solve()
+    assert res.status == "optimal", res.message
+    tf = res.parameters["tf"]
+    assert 0.5 <= tf <= 2.0
+    table = res.complementarity
+    assert table.index[-1] == pytest.approx(tf, rel=1e-12)
+    assert table.index.to_numpy() == pytest.approx(res.algebraic.index.to_numpy(), rel=1e-12)
