@@ -173,6 +173,7 @@ def build_casadi(
     options: dict[str, Any],
     symbolic: str = "SX",
     rows: str = "grouped",
+    terminal_cost: Callable | None = None,
 ) -> CasadiNLP:
     """Radau K = 1 collocation of ``problem`` in the reference's layout, as a CasADi nlpsol.
 
@@ -183,7 +184,8 @@ def build_casadi(
     direct-collocation example: MX decision variables calling SX functions).  ``rows``: ``"grouped"`` (all
     DAE residuals, then all derivative relations, then all continuity rows — the row order of the ``.nl``
     our route writes, where Pyomo puts the nonlinear rows first) or ``"element"`` (the reference's
-    interleaving per element).  Variables are always in the reference's per-element order.  The order is
+    interleaving per element); ``terminal_cost(xf)``: a Mayer term at the final state (default none).
+    Variables are always in the reference's per-element order.  The order is
     not cosmetic: it changes MUMPS's pivoting and so Ipopt's path — on the acrobot some row/variable orders
     (and spellings of the same dynamics) lead from the zero guess to a worse local optimum, J = 101.12,
     instead of our J = 62.5233.
@@ -227,6 +229,8 @@ def build_casadi(
     lb, ub = (_box(b)[:n_d] for b in problem.bounds(T))
     if hasattr(problem, "bounds_finaltime"):
         lb, ub = (_box(b) for b in problem.bounds_finaltime())
+    if terminal_cost is not None:
+        cost = cost + terminal_cost(XF)
     w.append(XF)
     lbw.append(lb)
     ubw.append(ub)

@@ -49,12 +49,20 @@ def cartpole_horizon(T: int = 40, dt: float = 0.05, system: CartPole | None = No
         ),
     )
     ocp.add_objective(
-        running=lambda v: (
-            10 * (1 + np.cos(v.theta)) + 0.5 * v.p**2 + 0.05 * v.pdot**2 + 0.05 * v.thetadot**2 + 1e-3 * v.f**2
-        ),
-        terminal=lambda v: 50 * (1 + np.cos(v.theta)) + 5 * v.thetadot**2 + 5 * v.p**2 + v.pdot**2,
+        running=lambda v: running_cost(v.p, v.theta, v.pdot, v.thetadot, v.f),
+        terminal=lambda v: terminal_cost(v.p, v.theta, v.pdot, v.thetadot),
     )
     return ocp
+
+
+def running_cost(p, theta, pdot, thetadot, f):
+    """The horizon's running-cost density (numpy functions: works on Pyomo and CasADi symbols alike)."""
+    return 10 * (1 + np.cos(theta)) + 0.5 * p**2 + 0.05 * pdot**2 + 0.05 * thetadot**2 + 1e-3 * f**2
+
+
+def terminal_cost(p, theta, pdot, thetadot):
+    """The horizon's terminal cost at t_f."""
+    return 50 * (1 + np.cos(theta)) + 5 * thetadot**2 + 5 * p**2 + pdot**2
 
 
 def upright_error(theta: np.ndarray) -> np.ndarray:
