@@ -5,24 +5,12 @@ import pytest
 
 import pyomo_robocop as prc
 from pyomo_robocop.results.complementarity import NoPairsError
-
-
-def _vbp_ocp(T: int = 30) -> prc.OCP:
-    ocp = prc.OCP(T=T, tf=1.0)
-    ocp.state("x", start=1.0)
-    ocp.control("u")
-    ocp.algebraic("v", lb=0.0)
-    ocp.algebraic("w", lb=0.0)
-    ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
-    ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
-    ocp.complementarity("v", "w")
-    ocp.add_objective(running=lambda s: s.x**2 + s.u**2)
-    return ocp
+from pyomo_robocop.testing.ocps import vbp_ocp
 
 
 @pytest.fixture(scope="module")
 def vbp_result(ipopt):
-    res = _vbp_ocp().solve()
+    res = vbp_ocp(T=30).solve()
     assert res.status == "optimal", res.message
     return res
 
@@ -90,15 +78,8 @@ def test_none_without_pairs(ipopt):
 
 
 def test_free_final_time_indexes_the_pairs_by_physical_time(ipopt):
-    ocp = prc.OCP(T=20, tf=(0.5, 2.0), tf_init=1.0)
-    ocp.state("x", start=1.0)
-    ocp.control("u")
-    ocp.algebraic("v", lb=0.0)
-    ocp.algebraic("w", lb=0.0)
-    ocp.set_der("x", lambda s: 3 * s.x - 0.5 * s.v + 3 * s.u)
-    ocp.subject_to(lambda s: s.w - (s.v - 2 * s.u))
-    ocp.complementarity("v", "w")
-    ocp.add_objective(running=lambda s: s.x**2 + s.u**2, terminal=lambda s: 0.5 * s.tf)
+    ocp = vbp_ocp(T=20, tf=(0.5, 2.0), tf_init=1.0)
+    ocp.add_objective(terminal=lambda s: 0.5 * s.tf)
     res = ocp.solve()
     assert res.status == "optimal", res.message
     tf = res.parameters["tf"]

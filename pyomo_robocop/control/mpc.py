@@ -31,6 +31,7 @@ import pandas as pd
 
 from pyomo_robocop.errors import LOGGER, RobocopError
 from pyomo_robocop.results import Result
+from pyomo_robocop.results.figures import finish, pyplot
 from pyomo_robocop.solve.resolver import Resolver
 
 _LOG = LOGGER.getChild("mpc")
@@ -65,12 +66,7 @@ class MpcResult:
 
     def plot(self, path: str | Path | None = None, title: str | None = None):
         """States, applied controls and per-solve latency against time (PNG at ``path`` when given)."""
-        import matplotlib
-
-        if path is not None:
-            matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
+        plt = pyplot(path)
         fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7.5))
         for name in self.names["x"]:
             axes[0].plot(self.trajectory.index, self.trajectory[name], label=name)
@@ -85,13 +81,9 @@ class MpcResult:
             ax.grid(True, alpha=0.3)
             ax.legend(loc="best", fontsize="small")
         axes[2].set_xlabel("time [s]")
-        fig.suptitle(f"{title + ': ' if title else ''}MPC, {len(solves)} solves, {self.fallbacks} fallbacks")
-        fig.tight_layout()
-        if path is not None:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-        return fig
+        return finish(
+            fig, path, f"{title + ': ' if title else ''}MPC, {len(solves)} solves, {self.fallbacks} fallbacks"
+        )
 
 
 def run_mpc(

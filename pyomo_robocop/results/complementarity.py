@@ -16,6 +16,7 @@ import pandas as pd
 import pyomo.environ as pe
 
 from pyomo_robocop.errors import RobocopError
+from pyomo_robocop.results.figures import finish, pyplot
 
 COLUMNS = ["pair", "a", "b", "product", "min", "element", "point"]
 
@@ -51,12 +52,7 @@ def plot_complementarity(table: pd.DataFrame | None, path: str | Path | None = N
     """One panel per pair: both sides against time, and |a·b| on a log axis beside them. Returns the figure."""
     if table is None:
         raise NoPairsError("this result has no complementarity pairs to plot")
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
+    plt = pyplot(path)
     labels = list(dict.fromkeys(table["pair"]))
     fig, axes = plt.subplots(len(labels), 1, sharex=True, figsize=(8, 2.2 + 1.8 * len(labels)), squeeze=False)
     for ax, label in zip(axes[:, 0], labels):
@@ -72,10 +68,4 @@ def plot_complementarity(table: pd.DataFrame | None, path: str | Path | None = N
         handles = ax.get_legend_handles_labels()[0] + twin.get_legend_handles_labels()[0]
         ax.legend(handles=handles, loc="best", fontsize="small")
     axes[-1, 0].set_xlabel("time")
-    fig.suptitle(f"{title + ': ' if title else ''}complementarity pairs")
-    fig.tight_layout()
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
+    return finish(fig, path, f"{title + ': ' if title else ''}complementarity pairs")

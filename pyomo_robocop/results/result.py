@@ -13,6 +13,7 @@ import pyomo.environ as pe
 
 from pyomo_robocop.results.codec import decode, encode
 from pyomo_robocop.results.complementarity import complementarity_frame, plot_complementarity
+from pyomo_robocop.results.figures import finish, pyplot
 
 
 @dataclass
@@ -131,12 +132,7 @@ class Result:
     # plotting -------------------------------------------------------------------------------------------
     def plot(self, path: str | Path | None = None, title: str | None = None):
         """Draw states and controls against time; save to ``path`` (PNG) when given. Returns the figure."""
-        import matplotlib
-
-        if path is not None:
-            matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
+        plt = pyplot(path)
         xs = self.states[self._columns("x", self.states)]
         us = self.controls[self._columns("u", self.controls)]
         fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
@@ -151,13 +147,7 @@ class Result:
             ax.grid(True, alpha=0.3)
             ax.legend(loc="best", fontsize="small", ncol=max(1, (len(xs.columns) + 5) // 6))
         obj = "" if self.objective is None else f"J = {self.objective:.8g}"
-        fig.suptitle(f"{title + ': ' if title else ''}{self.status}  {obj}")
-        fig.tight_layout()
-        if path is not None:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-        return fig
+        return finish(fig, path, f"{title + ': ' if title else ''}{self.status}  {obj}")
 
     def plot_complementarity(self, path: str | Path | None = None, title: str | None = None):
         """Draw each pair's two sides and their product against time (PNG at ``path`` when given)."""

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from pyomo_robocop.problem import object_vertices, read_objects_info
+from pyomo_robocop.results.figures import pyplot
 
 
 def scene_vertices(problem: Any, states: np.ndarray) -> list[list[np.ndarray]]:
@@ -40,15 +41,6 @@ def _outline(V: np.ndarray) -> np.ndarray:
     return np.hstack([P, P[:, :1]])
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)  # pictures go to files (as Result.plot with a path)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _states(res: Any) -> np.ndarray:
     return res.states.filter(regex=r"^x\d+$").to_numpy()
 
@@ -57,7 +49,7 @@ def plot_scene(problem: Any, res: Any, path: Path, title: str, moving: Sequence[
     """Write a PNG of the scene: the path of every ``moving`` object's centre (its first two states) with its
     outline every ``every`` points, the static objects filled grey.  ``res``: a
     :class:`~pyomo_robocop.results.Result`.  Returns ``path``."""
-    plt = _pyplot()
+    plt = pyplot(path)  # pictures go to files
     states = _states(res)
     frames = scene_vertices(problem, states)
     fig, ax = plt.subplots(figsize=(6, 6))
@@ -84,7 +76,7 @@ def plot_scene(problem: Any, res: Any, path: Path, title: str, moving: Sequence[
 def animate_scene(problem: Any, res: Any, path: Path, moving: Sequence[int], fps: int = 12) -> Path:
     """Write a GIF of the ``moving`` objects along the solution ``res`` (matplotlib's PillowWriter), one frame
     per point, the time in the title.  Returns ``path``."""
-    plt = _pyplot()
+    plt = pyplot(path)  # pictures go to files
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     states = _states(res)
