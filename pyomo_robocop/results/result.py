@@ -121,6 +121,13 @@ class Result:
             {key: list(names[key]) for key in ("x", "y", "u")},
         )
 
+    @classmethod
+    def from_model(cls, model: Any, time: Any = None, outcome: Any = None, controls: Any = ()) -> Result:
+        """A Result read from any solved pyomo.dae model (:mod:`pyomo_robocop.results.from_model`)."""
+        from pyomo_robocop.results.from_model import result_from_model
+
+        return result_from_model(cls, model, time, outcome, controls)
+
     # plotting -------------------------------------------------------------------------------------------
     def plot(self, path: str | Path | None = None, title: str | None = None):
         """Draw states and controls against time; save to ``path`` (PNG) when given. Returns the figure."""

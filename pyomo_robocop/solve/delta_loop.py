@@ -17,10 +17,11 @@ from pathlib import Path
 from pyomo.common.config import ConfigDict
 
 from pyomo_robocop.solve.certificate import unpolished
+from pyomo_robocop.solve.first_step import retry_delta, start_delta
 from pyomo_robocop.solve.in_run import DeltaRule, delta_environment, live_delta, read_delta_log
 from pyomo_robocop.solve.ipopt import IpoptRun
 from pyomo_robocop.solve.mpcc_options import first_delta
-from pyomo_robocop.solve.mpcc_step import OK_STATUSES, LoopState, record_step, run_step
+from pyomo_robocop.solve.mpcc_step import OK_STATUSES, LoopState, logger, record_step, run_step
 from pyomo_robocop.solve.polish import attempt_polish
 from pyomo_robocop.solve.warm_start import WARM_START, carry_multipliers, restore_point, save_point
 from pyomo_robocop.transform.complementarity import Residual, measure
@@ -42,7 +43,9 @@ def next_delta(delta: float, config: ConfigDict) -> float:
 def run_outer_loop(state: LoopState) -> None:
     """Relaxed solves with decreasing δ until a stop condition holds (:func:`_finished`) or the budget ends."""
     config = state.config
-    delta = first_delta(config)
+    delta, how = start_delta(state.record, config)
+    state.notes.append(how)
+    logger.debug("%s", how)
     backoffs = 0
     while True:
         if state.step >= config.max_outer:
@@ -57,10 +60,11 @@ def run_outer_loop(state: LoopState) -> None:
             _out_of_time(state, run, delta)
             return
         if run.status not in OK_STATUSES:
+            first = state.good is None
             delta = _back_off(state, run, delta, backoffs)
             if delta is None:
                 return
-            backoffs += 1
+            backoffs += 0 if first else 1
             continue
         state.good = save_point(state.model, state.variables, delta)
         state.history.append(res.value)
@@ -120,7 +124,14 @@ def _back_off(state: LoopState, run: IpoptRun, delta: float, backoffs: int) -> f
     reason = f"Ipopt: {run.status} ({run.message}) at delta={delta:.3e}"
     good = state.good
     if good is None:
-        state.stop("failed", f"the first relaxed problem failed: {reason}{_where_left(state, run)}")
+        looser = retry_delta(delta, state.retries, state.config)
+        if looser is not None:
+            state.retries += 1
+            state.notes.append(f"first step failed at delta={delta:.3e} ({run.status}), retried at {looser:.3e}")
+            restore_point(state.model, state.variables, state.initial)
+            return looser
+        tried = f" (after {state.retries} retries at looser delta)" if state.retries else ""
+        state.stop("failed", f"the first relaxed problem failed{tried}: {reason}{_where_left(state, run)}")
         return None
     restore_point(state.model, state.variables, good)
     if backoffs >= state.config.max_backoffs:
@@ -223,4 +234,7 @@ def finish(state: LoopState) -> Residual:
     state.certificate.residual_min, state.certificate.residual_product = res.min_residual, res.product
     if state.status == "optimal" and not (res <= config.tol):
         state.stop("failed", f"final residual {res.value:.2e} > tol {config.tol:.1e}")
+    retried = [note for note in state.notes if note.startswith("first step failed")]
+    if retried:
+        state.message += "; " + "; ".join(retried)
     return res

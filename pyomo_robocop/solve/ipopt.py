@@ -20,6 +20,7 @@ import time
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pe
 from pyomo.common.collections import ComponentMap
 from pyomo.mpec import Complementarity
@@ -152,6 +153,7 @@ def run_ipopt(
     keepfiles: bool = False,
     env: dict[str, str | None] | None = None,
     nl_source: NlSource | None = None,
+    nudge: bool = True,
 ) -> IpoptRun:
     """Solve ``model`` (its active objective and constraints) with the ipopt executable.
 
@@ -172,7 +174,36 @@ def run_ipopt(
     (else they are removed in every outcome).  ``env``: variables set (a None value: removed) in the
     executable's environment only, over a copy of this process's.  ``nl_source``: what writes the ``.nl``
     file (default: Pyomo's writer, :class:`~pyomo_robocop.solve.nl_source.PyomoNlWriter`).
+
+    ``nudge``: when the run fails at its first evaluation (the executable cannot evaluate a function or
+    derivative at the start point, e.g. ``sqrt'(0)`` of ``np.linalg.norm(v)`` with ``v = 0``), run once more
+    from a start nudged off the singular point (:func:`nudge_start`); the message says so and ``start`` is
+    then the nudged point.
     """
+    run = _run_once(model, options, executable, evaluate_objective, time_limit, keepfiles, env, nl_source)
+    if not (nudge and failed_at_start(run)):
+        return run
+    moved = nudge_start(run.start)
+    LOGGER.warning("ipopt failed at its first evaluation (%s); retrying from a start nudged off it", run.message)
+    again = _run_once(model, options, executable, evaluate_objective, time_limit, keepfiles, env, nl_source)
+    again.message += (
+        f" (the first run failed at its first evaluation: {run.message}; retried from a start with {moved} "
+        f"variables nudged by {NUDGE:g}·max(1, |value|))"
+    )
+    return again
+
+
+def _run_once(
+    model: pe.Block,
+    options: dict[str, Any] | None,
+    executable: IpoptExecutable | None,
+    evaluate_objective: bool,
+    time_limit: float | None,
+    keepfiles: bool,
+    env: dict[str, str | None] | None,
+    nl_source: NlSource | None,
+) -> IpoptRun:
+    """One run of :func:`run_ipopt` (without the nudged retry)."""
     check_model_ready(model)
     exe = executable or find_ipopt()
     if time_limit is not None and not time_limit > 0:
@@ -203,6 +234,40 @@ def run_ipopt(
         else:
             shutil.rmtree(workdir, ignore_errors=True)
     return run
+
+
+NUDGE = 1e-4  # relative size of the nudge off a start point where a function cannot be evaluated
+
+
+def failed_at_start(run: IpoptRun) -> bool:
+    """Whether the run stopped at its first evaluation because a function or derivative could not be
+    evaluated at the start point (an ASL "can't evaluate" error, or Ipopt's invalid number before any step)."""
+    if run.status not in ("error", "failed") or run.start is None:
+        return False
+    log = run.log
+    bad = _EVALUATION_ERROR.search(log) or "Invalid number in NLP function or derivative" in log
+    return bool(bad) and not _iterations(log)
+
+
+def nudge_start(start: ComponentMap) -> int:
+    """Put the start point back into the model, every free variable moved by ``NUDGE``·max(1, |value|) with a
+    reproducible random sign (the other way when that leaves its bounds; not at all when neither fits).
+    Returns how many variables moved."""
+    rng = np.random.default_rng(0)
+    moved = 0
+    for var, value in start.items():
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        var.set_value(value, skip_validation=True)
+        if var.fixed or value is None:
+            continue
+        step = NUDGE * max(1.0, abs(value))
+        lb, ub = var.lb, var.ub
+        for candidate in (value + sign * step, value - sign * step):
+            if (lb is None or candidate >= lb) and (ub is None or candidate <= ub):
+                var.set_value(candidate, skip_validation=True)
+                moved += 1
+                break
+    return moved
 
 
 # of a wall-clock time_limit, the part given to Ipopt as its own limit: it then stops itself and returns its last

@@ -85,6 +85,19 @@ def _optional_positive_finite(value: Any) -> float | None:
     return None if value is None else _positive_finite(value)
 
 
+def _delta0(value: Any) -> float | str | None:
+    if value is None or value == "auto":
+        return value
+    return _positive_finite(value)
+
+
+def _delta_range(value: Any) -> tuple[float, float]:
+    lo, hi = (_positive_finite(v) for v in value)
+    if lo > hi:
+        raise ValueError(f"{value!r} must be (low, high) with low <= high")
+    return lo, hi
+
+
 def _optional_bool(value: Any) -> bool | None:
     return None if value is None else Bool(value)
 
@@ -115,7 +128,12 @@ def _declare_delta(config: ConfigDict) -> None:
     add("rule", ConfigValue("linear", _rule, "δ rule: linear, superlinear, barrier, barrier_in_run or δ -> δ"))
     add("kappa", ConfigValue(0.1, _open_unit, "linear factor κ in (0, 1): δ ← κδ"))
     add("theta", ConfigValue(1.5, _above_one, "superlinear exponent θ > 1: δ ← min(κδ, δ^θ)"))
-    add("delta0", ConfigValue(None, _optional_positive_finite, "first δ (default 1; 0.1 for rule=barrier)"))
+    add(
+        "delta0",
+        ConfigValue(None, _delta0, "first δ: a number, or None/'auto' = from the start point (solve/first_step.py)"),
+    )
+    add("delta0_range", ConfigValue((1e-4, 1.0), _delta_range, "(low, high): where the automatic δ0 is clipped"))
+    add("first_retries", ConfigValue(2, NonNegativeInt, "retries of a failed first step at 100·δ (≤ high)"))
     add("delta_min", ConfigValue(1e-16, _non_negative_finite, "δ floor"))
     add("delta_scale", ConfigValue(1.0, _positive_finite, "barrier_in_run: α in δ ← α·max(δ_min, min(δ, μ))"))
     add("delta_on_objective", ConfigValue(True, Bool, "barrier_in_run: apply the rule at objective evaluations"))
@@ -196,8 +214,11 @@ def _no_none(layer: dict[str, Any]) -> dict[str, Any]:
 
 
 def first_delta(config: ConfigDict) -> float:
-    """δ of the first step: ``delta0``, by default 1 (0.1 for ``rule="barrier"``), never below the floor."""
-    delta = config.delta0 if config.delta0 is not None else (0.1 if config.rule == "barrier" else 1.0)
+    """δ of the first step without a start point to read: ``delta0`` when it is a number, else 1 (0.1 for
+    ``rule="barrier"``), never below the floor (the outer loop reads the start point:
+    :func:`~pyomo_robocop.solve.first_step.start_delta`)."""
+    given = config.delta0 if isinstance(config.delta0, float) else None
+    delta = given if given is not None else (0.1 if config.rule == "barrier" else 1.0)
     return max(delta, config.delta_min)
 
 

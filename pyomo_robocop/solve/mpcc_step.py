@@ -58,6 +58,8 @@ class LoopState:
     status: str = ""
     message: str = ""
     delta_path: Any = None
+    notes: list[str] = field(default_factory=list)  # how δ0 was chosen, retried first steps
+    retries: int = 0  # retries of a failed first step (solve/first_step.py)
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.start

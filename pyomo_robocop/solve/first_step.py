@@ -1,0 +1,97 @@
+"""The δ loop's first step: a δ0 read from the start point, and looser retries when that step fails.
+
+**δ0 from the data** (``delta0=None`` or ``"auto"`` with ``rule`` linear, superlinear or a callable; the
+barrier rules keep their own 0.1 and 1).  Each pair ``G ⊥ H`` says, at the start point, which δ it asks for:
+
+* both sides away from 0 (``|G|, |H| > biactive_tol``): its own product ``G·H`` — a first relaxed problem
+  that contains the start point, and no looser;
+* one side 0, the other not (strictly complementary: the guess says which side is active): 0 — the
+  relaxation should not reopen what the guess already decided (a δ far above the products the pair really
+  takes lets a contact force act across a gap: a hopping mass "levitates");
+* both sides 0, or a side without a value (biactive): nothing — the guess does not say which side is active.
+
+The relaxation has one δ for all pairs, so δ0 = the largest ask, clipped to ``delta0_range`` = [1e-4, 1]
+by default; when every pair is biactive (a start of zeros: the guess says nothing about any pair) δ0 is the
+top of the range, the former default 1, which lets the pairs settle before they must choose.  A consistent
+guess (pairs strictly complementary, e.g. a hop) starts at 1e-4.
+
+**Retries.**  When the first relaxed solve fails (Ipopt infeasible, an iteration limit ...), it is run again
+from the start point with δ ← min(100·δ, top of the range), at most ``first_retries`` times (default 2), each
+logged at INFO on ``pyomo_robocop.mpcc`` and named in the result's message; a first step at the top of the
+range is not retried.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+from pyomo.common.config import ConfigDict
+
+from pyomo_robocop.transform.complementarity import Relaxation, measure
+
+logger = logging.getLogger("pyomo_robocop.mpcc")
+
+RETRY_FACTOR = 100.0  # a failed first step is retried at RETRY_FACTOR·δ
+AUTO_RULES = ("linear", "superlinear")
+
+
+def pair_ask(G: float, H: float, tol: float) -> float:
+    """The δ one pair asks for at the start point (module docstring): its product, 0, or ``inf`` for no
+    information (biactive, or a side without a value)."""
+    if math.isnan(G) or math.isnan(H):
+        return math.inf
+    g_zero, h_zero = abs(G) <= tol, abs(H) <= tol
+    if g_zero and h_zero:
+        return math.inf
+    if g_zero or h_zero:
+        return 0.0
+    return max(G * H, 0.0)
+
+
+def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
+    """δ0 from the start point (module docstring) and one sentence saying how it was chosen."""
+    lo, hi = config.delta0_range
+    asks = []
+    for pair in measure(record).per_pair:
+        name, G, H = pair[0], pair[1], pair[2]
+        mcp = next((m for m in record.measured if m.name == name and m.kind == "mcp"), None)
+        if mcp is not None:  # boxed v ⊥ g: v's distance to its nearer bound against g
+            G = min(abs(G - mcp.lo), abs(mcp.hi - G)) if not math.isnan(G) else G
+        asks.append(pair_ask(G, H, config.biactive_tol))
+    if not asks:
+        return hi, f"delta0 = {hi:.3g} (no pairs)"
+    biactive = sum(math.isinf(a) for a in asks)
+    strict = sum(a == 0.0 for a in asks)
+    informative = [a for a in asks if math.isfinite(a)]
+    delta = min(hi, max(lo, max(informative))) if informative else hi
+    how = (
+        f"delta0 = {delta:.3g} from the start point ({len(asks)} pairs: {biactive} biactive, {strict} strictly "
+        f"complementary, largest product {max(informative, default=0.0):.3g}; "
+        f"range [{lo:.3g}, {hi:.3g}])"
+    )
+    return max(delta, config.delta_min), how
+
+
+def start_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
+    """δ of the first step and how it was chosen: ``delta0`` when given as a number, :func:`auto_delta`
+    for ``None``/``"auto"`` with the linear, superlinear or a callable rule, else the rule's own default (0.1
+    for ``barrier``, 1 for ``barrier_in_run``)."""
+    given = config.delta0
+    if isinstance(given, float):
+        return max(given, config.delta_min), f"delta0 = {given:.3g} (given)"
+    if config.rule in AUTO_RULES or callable(config.rule):
+        return auto_delta(record, config)
+    delta = 0.1 if config.rule == "barrier" else 1.0
+    return max(delta, config.delta_min), f"delta0 = {delta:.3g} (rule {config.rule})"
+
+
+def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
+    """δ for the next try of a failed first step, or None when no retry is left (``first_retries`` used, or
+    δ already at the top of ``delta0_range``)."""
+    hi = config.delta0_range[1]
+    if retries >= config.first_retries or delta >= hi * (1 - 1e-12):
+        return None
+    looser = min(hi, RETRY_FACTOR * delta)
+    logger.info("first relaxed step failed at delta=%.3e; retrying from the start point at delta=%.3e", delta, looser)
+    return looser
