@@ -103,10 +103,21 @@ def min_norm_point(P: np.ndarray, tol: float = 1e-14, max_iter: int = 10_000) ->
     return weights @ P, weights
 
 
+def as_vertex_matrix(arr: np.ndarray) -> np.ndarray:
+    """A point written as users write one — a 1-D array or list of 2 or 3 coordinates, or a one-row array —
+    as the (dim, 1) vertex matrix of a single vertex; any other array unchanged."""
+    if arr.ndim == 1 and arr.shape[0] in (2, 3):
+        return arr.reshape(-1, 1)
+    if arr.ndim == 2 and arr.shape[0] == 1 and arr.shape[1] in (2, 3):
+        return arr.reshape(-1, 1)
+    return arr
+
+
 def as_vertices(V, what: str = "vertices") -> np.ndarray:
-    """``V`` as a float (dim, n) array with dim 2 or 3; raises :class:`GeometryError` otherwise."""
+    """``V`` as a float (dim, n) array with dim 2 or 3 (a single point may be given as a 1-D array or one row:
+    :func:`as_vertex_matrix`); raises :class:`GeometryError` otherwise."""
     try:
-        arr = np.asarray(V, dtype=float)
+        arr = as_vertex_matrix(np.asarray(V, dtype=float))
     except (TypeError, ValueError):
         raise GeometryError(f"{what}: expected numbers, got {V!r}") from None
     if arr.ndim != 2 or arr.shape[0] not in (2, 3) or arr.shape[1] < 1:
@@ -152,8 +163,8 @@ def kkt_multipliers(V1, V2, alpha1, alpha2) -> tuple[np.ndarray, np.ndarray, flo
 def check_vertices(V, what: str = "object") -> np.ndarray:
     """Check a vertex set and return it as a float (dim, n) array.
 
-    Raises :class:`GeometryError` when an entry is NaN or infinite, the shape is not (2|3, n), there are
-    fewer than 2 distinct points, or a vertex lies in the convex hull of the others (a non-convex outline,
+    A single vertex (or copies of one) is a point object.  Raises :class:`GeometryError` when an entry is
+    NaN or infinite, the shape is not (2|3, n), or a vertex lies in the convex hull of the others (a non-convex outline,
     or a redundant point on an edge/face): the block works on ``conv(V)``, so such a vertex would silently
     describe a different shape.  Exact duplicates are allowed.
     """
@@ -163,11 +174,8 @@ def check_vertices(V, what: str = "object") -> np.ndarray:
         r, c = np.argwhere(bad)[0]
         raise GeometryError(f"{what}: vertex {c} has coordinate {r} = {arr[r, c]}; all entries must be finite")
     distinct, first = np.unique(arr.T, axis=0, return_index=True)
-    if len(distinct) < 2:
-        raise GeometryError(
-            f"{what}: the {arr.shape[1]} vertices give fewer than 2 distinct points ({distinct.tolist()}); "
-            "an object needs at least two distinct vertices"
-        )
+    if len(distinct) < 2:  # a point object (a single vertex, or copies of one)
+        return arr
     scale = float(np.max(np.linalg.norm(distinct - distinct.mean(axis=0), axis=1)))
     order = np.sort(first)
     for pos, k in enumerate(order):

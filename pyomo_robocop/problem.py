@@ -356,7 +356,8 @@ def _count(value: Any, what: str, minimum: int, why: str = "") -> int:
 
 
 def read_objects_info(problem: Any) -> ObjectsInfo:
-    """The problem's polytopes, checked: ``get_object_vertices`` exists, one flag and one vertex count (≥ 2)
+    """The problem's polytopes, checked: ``get_object_vertices`` exists, one flag and one vertex count (≥ 1;
+    1 is a point object)
     per object, at least two objects and one of them dynamic.  Raises :class:`ProblemError`."""
     if not has_hook(problem, "get_object_vertices"):
         raise ProblemError(
@@ -376,8 +377,8 @@ def read_objects_info(problem: Any) -> ObjectsInfo:
     for i, flag in enumerate(dynamic):
         if flag not in (True, False, 0, 1):
             raise ProblemError(f"get_objects_info(): object_dynamic[{i}] = {flag!r} must be True or False")
-    why = " (a polytope needs at least two distinct vertices)"
-    counts = [_count(c, f"n_vertices[{i}]", 2, why) for i, c in enumerate(n_vertices)]
+    why = " (1 for a point object)"
+    counts = [_count(c, f"n_vertices[{i}]", 1, why) for i, c in enumerate(n_vertices)]
     if not any(dynamic):
         raise ProblemError("get_objects_info(): every object is static, so there is nothing to avoid")
     return ObjectsInfo(n, [bool(f) for f in dynamic], counts)

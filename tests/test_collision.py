@@ -324,11 +324,11 @@ def _moving(m):
     [
         (np.array([[0.0, 2, 2, 1, 0], [0, 0, 2, 1, 2]]), "inside the convex hull"),  # L-shape: non-convex
         (np.array([[0.0, 1, 2], [0, 1, 2]]), "inside the convex hull"),  # collinear middle point
-        (np.array([[1.0, 1, 1], [2, 2, 2]]), "fewer than 2 distinct"),
-        (np.array([[1.0], [2.0]]), "fewer than 2 distinct"),
+        # issue 17 item 6: a single vertex (or copies of one) is a point object now, a 1-D (3,) array a 3-D point
         (np.array([[0.0, 1, np.nan], [0, 0, 1]]), "must be finite"),
         (np.zeros((4, 3)), "shape"),
-        (np.array([0.0, 1.0, 2.0]), "shape"),
+        (np.array([0.0, 1.0, 2.0, 3.0]), "shape"),
+        (np.array([0.0, 1.0, 2.0]), "3-D and a 2-D"),
     ],
 )
 def test_bad_vertex_sets(vertices, match):

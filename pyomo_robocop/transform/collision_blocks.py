@@ -53,7 +53,7 @@ from pyomo.core.expr.numvalue import native_numeric_types
 from pyomo.mpec import Complementarity, complements
 
 from pyomo_robocop.errors import RobocopError
-from pyomo_robocop.geometry import GeometryError, check_vertices, closest_points, kkt_multipliers
+from pyomo_robocop.geometry import GeometryError, as_vertex_matrix, check_vertices, closest_points, kkt_multipliers
 from pyomo_robocop.model.symbolic import Sym
 from pyomo_robocop.transform.collision_records import (
     CollisionAvoidance,
@@ -102,7 +102,7 @@ def is_constant(entry: Any) -> bool:
 def vertex_array(V: Any, what: str, n_expected: int | None) -> np.ndarray:
     """(dim, n) object array of floats/expressions from a user vertex matrix; checks the shape."""
     try:
-        arr = np.array(V, dtype=object)
+        arr = as_vertex_matrix(np.array(V, dtype=object))
     except Exception as err:  # ragged lists and the like
         raise CollisionError(f"{what}: cannot read the vertex matrix ({err})") from None
     if arr.ndim != 2 or arr.shape[0] not in (2, 3) or arr.shape[1] < 1:

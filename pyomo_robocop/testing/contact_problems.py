@@ -90,3 +90,72 @@ class Hopper:
         c[0] = xdot[0] - x[1]
         c[1] = xdot[1] - (y[1] + u[0] - G)
         c[2] = y[0] - x[0]
+
+
+class BlockWall:
+    """A block on the floor, pushed along x against Coulomb friction to a wall, where it must stop.
+
+    x = (p, v)                    position and velocity (the wall at p_w; the block starts at 0, at rest)
+    y = (v⁺, v⁻, a⁺, a⁻, s, λ)    v = v⁺ - v⁻; friction f = (a⁻ - a⁺)/2 with a⁺ = μmg - f, a⁻ = μmg + f (≥ 0,
+                                  so |f| ≤ μmg); the gap s = p_w - p and the wall's force λ
+    u = (F,)                      the push, |F| ≤ F_max
+    ṗ = v⁺ - v⁻,  m v̇ = F - f - λ;  pairs v⁺ ⊥ a⁺, v⁻ ⊥ a⁻ (sliding forward only with f = μmg, backward only
+    with f = -μmg; sticking anywhere in the cone) and s ⊥ λ (the wall pushes only at contact)
+    J = ∫ F² dt;  at t_f the block is at the wall, at rest.
+    """
+
+    def __init__(self, T: int = 20, tf: float = 2.0, wall: float = 1.0, mu: float = 0.3, guess: str = "push"):
+        if guess not in ("push", "rest"):
+            raise ValueError(f"guess={guess!r}: use 'push' or 'rest'")
+        self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc = 2, 6, 1, 0, 3
+        self.T, self.tf = T, tf
+        self.times = np.linspace(0.0, tf, T + 1)
+        self.wall, self.mu, self.f_max, self.guess = wall, mu, 20.0, guess
+        self.friction = mu * G  # μ m g with m = 1
+
+    def get_info(self):
+        return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
+
+    def get_names(self):
+        return {"x": ["p", "v"], "y": ["v_fwd", "v_back", "a_fwd", "a_back", "gap", "wall_force"], "u": ["push"]}
+
+    def bounds(self, t: int):
+        """(lb, ub) over [p, v, ṗ, v̇, v⁺, v⁻, a⁺, a⁻, s, λ, F]."""
+        lb = np.array([-BIG, -BIG, -BIG, -BIG, 0, 0, 0, 0, 0, 0, -self.f_max])
+        ub = np.array([BIG, BIG, BIG, BIG, BIG, BIG, BIG, BIG, BIG, BIG, self.f_max])
+        return lb, ub
+
+    def bounds_finaltime(self):
+        return np.array([self.wall, 0.0]), np.array([self.wall, 0.0])
+
+    def initialcondition(self):
+        return np.zeros(2)
+
+    def initialpoint(self, t: int):
+        c = self.friction
+        if self.guess == "rest":
+            return np.zeros(2), np.zeros(2), np.array([0, 0, c, c, self.wall, 0]), np.zeros(1)
+        speed = self.wall / self.tf  # a steady slide to the wall against friction
+        p = speed * float(self.times[t])
+        gap = self.wall - p
+        return (
+            np.array([p, speed]),
+            np.array([speed, 0.0]),
+            np.array([speed, 0.0, 0.0, 2 * c, gap, 0.0]),
+            np.array([c]),
+        )
+
+    def get_complementarity_info(self):
+        """v⁺ ⊥ a⁺, v⁻ ⊥ a⁻, s ⊥ λ, all from their lower bounds (0)."""
+        return np.array([0, 1, 4]), np.zeros(3, dtype=int), np.array([2, 3, 5]), np.zeros(3, dtype=int)
+
+    def objective(self, t, x, xdot, y, u, params):
+        return u[0] ** 2
+
+    def constraint(self, c, t, x, xdot, y, u, params):
+        friction = (y[3] - y[2]) / 2
+        c[0] = xdot[0] - (y[0] - y[1])
+        c[1] = xdot[1] - (u[0] - friction - y[5])
+        c[2] = x[1] - (y[0] - y[1])
+        c[3] = y[2] + y[3] - 2 * self.friction
+        c[4] = y[4] - (self.wall - x[0])
