@@ -15,7 +15,9 @@ from pyomo_robocop.learned import DenseNetwork, GaussianProcess
 from pyomo_robocop.model import Mode, ModeError, ModeTranscription, Transcription, transcribe_modes
 from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
+from pyomo_robocop.problem_files import ProblemFileError, load_problem_file
 from pyomo_robocop.results import Result
+from pyomo_robocop.transform import discretize
 
 # the ipopt runner and the MPCC solver: everything solve/ exports (its __all__)
 from pyomo_robocop.solve import *  # noqa: F403
@@ -33,9 +35,12 @@ __all__ = [
     "ModeTranscription",
     "OCP",
     "ProblemError",
+    "ProblemFileError",
     "Result",
     "RobocopError",
     "Transcription",
+    "discretize",
+    "load_problem_file",
     "transcribe",
     "transcribe_modes",
     "transcribe_with_objects",

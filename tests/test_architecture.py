@@ -23,6 +23,7 @@ LAYERS = {
     "_pyomo_compat": 0,
     "problem": 1,
     "geometry": 1,
+    "problem_files": 1,
     "model": 2,
     "learned": 2,
     "results": 3,

@@ -13,11 +13,13 @@ from pyomo_robocop.transform.complementarity import (
     get_relaxation,
     measure,
 )
+from pyomo_robocop.transform.dae_pairs import discretize
 from pyomo_robocop.transform.mode_sequence import ModeSequence, ModeSequenceTransformation, get_mode_sequence
 
 __all__ = [
     "CollisionError",
     "RELAXATIONS",
+    "discretize",
     "add_collision_blocks",
     "add_user_objects",
     "get_collision",
