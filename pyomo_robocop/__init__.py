@@ -17,7 +17,6 @@ from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.problem_files import ProblemFileError, load_problem_file
 from pyomo_robocop.results import Result
-from pyomo_robocop.transform import discretize
 
 # the ipopt runner and the MPCC solver: everything solve/ exports (its __all__)
 from pyomo_robocop.solve import *  # noqa: F403
@@ -26,6 +25,7 @@ from pyomo_robocop.solve import __all__ as _SOLVE_NAMES
 # the function prc.solve(tr, options=...); it shadows the subpackage as an attribute of this package
 # (its modules stay importable: from pyomo_robocop.solve import mpcc)
 from pyomo_robocop.solve.trajectory import solve  # noqa: F401  (in __all__ through _SOLVE_NAMES)
+from pyomo_robocop.transform import discretize
 
 __all__ = [
     "DenseNetwork",

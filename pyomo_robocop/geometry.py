@@ -164,9 +164,9 @@ def check_vertices(V, what: str = "object") -> np.ndarray:
     """Check a vertex set and return it as a float (dim, n) array.
 
     A single vertex (or copies of one) is a point object.  Raises :class:`GeometryError` when an entry is
-    NaN or infinite, the shape is not (2|3, n), or a vertex lies in the convex hull of the others (a non-convex outline,
-    or a redundant point on an edge/face): the block works on ``conv(V)``, so such a vertex would silently
-    describe a different shape.  Exact duplicates are allowed.
+    NaN or infinite, the shape is not (2|3, n), or a vertex lies in the convex hull of the others (a
+    non-convex outline, or a redundant point on an edge/face): the block works on ``conv(V)``, so such a
+    vertex would silently describe a different shape.  Exact duplicates are allowed.
     """
     arr = as_vertices(V, what)
     bad = ~np.isfinite(arr)

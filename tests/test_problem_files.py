@@ -42,7 +42,9 @@ def test_load_problem_file_returns_the_class_and_says_what_is_ambiguous(tmp_path
     with pytest.raises(ProblemFileError, match="no class 'Nope'"):
         load_problem_file(DATA / "pyrobocop_style_point.py", "Nope")
     two = tmp_path / "two.py"
-    two.write_text((DATA / "pyrobocop_style_point.py").read_text() + "\n\nclass Other(PointMassSpeedLimit):\n    pass\n")
+    two.write_text(
+        (DATA / "pyrobocop_style_point.py").read_text() + "\n\nclass Other(PointMassSpeedLimit):\n    pass\n"
+    )
     with pytest.raises(ProblemFileError, match="2 classes"):
         load_problem_file(two)
     with pytest.raises(ProblemFileError, match="no such file"):

@@ -99,7 +99,7 @@ def test_a_component_without_a_rule_is_refused():
         discretize(m, nfe=2, ncp=1)
 
 
-# -- robocop.collision with a point object -------------------------------------------------------------------------
+# -- robocop.collision with a point object ----------------------------------------------------------------------
 SQUARE = np.array([[0.0, 1, 1, 0], [0, 0, 1, 1]])
 
 

@@ -11,10 +11,11 @@ non-time index, named ``x`` or ``x[1]``, ``x[1,'a']``):
 
 Every frame is indexed by time (all points of the discretised set) with the columns ``element`` (the
 finite element whose interval [left, right) holds the point; the final time belongs to the last element) and
-``point`` (its index inside the element, 0 at the element's left boundary), as for transcribed problems.  ``status``, ``message``, ``objective`` and
-``iterations`` come from ``outcome``: an :class:`~pyomo_robocop.solve.ipopt.IpoptRun` (``run_ipopt``), an
-:class:`~pyomo_robocop.solve.mpcc.MpccResult` (``solve_mpcc``, or ``SolverFactory("robocop.mpcc").last_result``)
-or Pyomo's ``SolverResults``; without one the status is ``"unknown"`` and the objective the active one's value.
+``point`` (its index inside the element, 0 at the element's left boundary), as for transcribed problems.
+``status``, ``message``, ``objective`` and ``iterations`` come from ``outcome``: an
+:class:`~pyomo_robocop.solve.ipopt.IpoptRun` (``run_ipopt``), an :class:`~pyomo_robocop.solve.mpcc.MpccResult`
+(``solve_mpcc``, or ``SolverFactory("robocop.mpcc").last_result``) or Pyomo's ``SolverResults``; without one
+the status is ``"unknown"`` and the objective the active one's value.
 """
 
 from __future__ import annotations

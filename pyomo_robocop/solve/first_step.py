@@ -64,7 +64,7 @@ def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
     biactive = sum(math.isinf(a) for a in asks)
     strict = sum(a == 0.0 for a in asks)
     informative = [a for a in asks if math.isfinite(a)]
-    delta = min(hi, max(lo, max(informative))) if informative else hi
+    delta = min(hi, max(lo, *informative)) if informative else hi
     how = (
         f"delta0 = {delta:.3g} from the start point ({len(asks)} pairs: {biactive} biactive, {strict} strictly "
         f"complementary, largest product {max(informative, default=0.0):.3g}; "
@@ -93,5 +93,7 @@ def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
     if retries >= config.first_retries or delta >= hi * (1 - 1e-12):
         return None
     looser = min(hi, RETRY_FACTOR * delta)
-    logger.info("first relaxed step failed at delta=%.3e; retrying from the start point at delta=%.3e", delta, looser)
+    logger.info(
+        "first relaxed step failed at delta=%.3e; retrying from the start point at delta=%.3e", delta, looser
+    )
     return looser

@@ -130,7 +130,9 @@ def _declare_delta(config: ConfigDict) -> None:
     add("theta", ConfigValue(1.5, _above_one, "superlinear exponent θ > 1: δ ← min(κδ, δ^θ)"))
     add(
         "delta0",
-        ConfigValue(None, _delta0, "first δ: a number, or None/'auto' = from the start point (solve/first_step.py)"),
+        ConfigValue(
+            None, _delta0, "first δ: a number, or None/'auto' = from the start point (solve/first_step.py)"
+        ),
     )
     add("delta0_range", ConfigValue((1e-4, 1.0), _delta_range, "(low, high): where the automatic δ0 is clipped"))
     add("first_retries", ConfigValue(2, NonNegativeInt, "retries of a failed first step at 100·δ (≤ high)"))

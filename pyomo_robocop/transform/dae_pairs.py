@@ -59,11 +59,13 @@ def _set_aside(model: pe.Block, time_set: ContinuousSet) -> list[dict[str, Any]]
         rule = complementarity_rule(comp)
         if rule is None:
             raise ComplementarityError(
-                f"{comp.name} is indexed by {time_set.name} but has no rule=: write it with a rule, so that it can "
-                "be placed at the discretisation points"
+                f"{comp.name} is indexed by {time_set.name} but has no rule=: write it with a rule, so that it "
+                "can be placed at the discretisation points"
             )
         sets = list(comp.index_set().subsets())
-        kept.append({"name": comp.local_name, "block": comp.parent_block(), "rule": rule, "sets": sets, "pos": pos})
+        kept.append(
+            {"name": comp.local_name, "block": comp.parent_block(), "rule": rule, "sets": sets, "pos": pos}
+        )
     for item in kept:
         item["block"].del_component(item["name"])
     return kept
@@ -99,17 +101,22 @@ def discretize(
     Complementarity components indexed by ``wrt`` placed afterwards at its points (module docstring).
 
     ``wrt``: the ContinuousSet (default: the model's only one); ``pairs_at``: ``"collocation"``,
-    ``"points"`` or ``"element_boundaries"``; ``options``: the pyomo.dae transformation's (``nfe``, ``ncp``, ``scheme`` ...).
+    ``"points"`` or ``"element_boundaries"``; ``options``: the pyomo.dae transformation's (``nfe``,
+    ``ncp``, ``scheme`` ...).
     Returns the new Complementarity components.  Raises :class:`ComplementarityError`, before anything
     changes, for pairs at every point with ``dae.collocation`` and ``ncp > 1``, or a component without a rule."""
     if transformation not in DAE_TRANSFORMATIONS:
-        raise ComplementarityError(f"transformation={transformation!r}: use one of {', '.join(DAE_TRANSFORMATIONS)}")
+        raise ComplementarityError(
+            f"transformation={transformation!r}: use one of {', '.join(DAE_TRANSFORMATIONS)}"
+        )
     if pairs_at not in PAIRS_AT:
         raise ComplementarityError(f"pairs_at={pairs_at!r}: use one of {', '.join(PAIRS_AT)}")
     if wrt is None:
         sets = list(model.component_objects(ContinuousSet, descend_into=True))
         if len(sets) != 1:
-            raise ComplementarityError(f"{model.name} has {len(sets)} ContinuousSets; pass wrt=<the one to discretise>")
+            raise ComplementarityError(
+                f"{model.name} has {len(sets)} ContinuousSets; pass wrt=<the one to discretise>"
+            )
         wrt = sets[0]
     ncp = int(options.get("ncp", 1))
     if transformation == "dae.collocation" and pairs_at != "element_boundaries" and ncp > 1:
