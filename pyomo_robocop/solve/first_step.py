@@ -8,12 +8,12 @@ barrier rules keep their own 0.1 and 1).  Each pair ``G ⊥ H`` says, at the sta
 * one side 0, the other not (strictly complementary: the guess says which side is active): 0 — the
   relaxation should not reopen what the guess already decided (a δ far above the products the pair really
   takes lets a contact force act across a gap: a hopping mass "levitates");
-* both sides 0, or a side without a value (biactive): nothing — the guess does not say which side is active.
+* both sides 0, or a side without a value (biactive: the guess does not say which side is active): the top
+  of the range — the relaxation lets the pair settle before it must choose.
 
 The relaxation has one δ for all pairs, so δ0 = the largest ask, clipped to ``delta0_range`` = [1e-4, 1]
-by default; when every pair is biactive (a start of zeros: the guess says nothing about any pair) δ0 is the
-top of the range, the former default 1, which lets the pairs settle before they must choose.  A consistent
-guess (pairs strictly complementary, e.g. a hop) starts at 1e-4.
+by default: one undecided pair makes the start loose.  A start of zeros (every pair biactive) thus keeps the
+former default δ0 = 1; a consistent guess (every pair strictly complementary, e.g. a hop) starts at 1e-4.
 
 **Retries.**  When the first relaxed solve fails (Ipopt infeasible, an iteration limit ...), it is run again
 from the start point with δ ← min(100·δ, top of the range), at most ``first_retries`` times (default 2), each
@@ -37,8 +37,8 @@ AUTO_RULES = ("linear", "superlinear")
 
 
 def pair_ask(G: float, H: float, tol: float) -> float:
-    """The δ one pair asks for at the start point (module docstring): its product, 0, or ``inf`` for no
-    information (biactive, or a side without a value)."""
+    """The δ one pair asks for at the start point (module docstring): its product, 0, or ``inf`` for an
+    undecided pair (biactive, or a side without a value)."""
     if math.isnan(G) or math.isnan(H):
         return math.inf
     g_zero, h_zero = abs(G) <= tol, abs(H) <= tol
@@ -64,7 +64,7 @@ def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
     biactive = sum(math.isinf(a) for a in asks)
     strict = sum(a == 0.0 for a in asks)
     informative = [a for a in asks if math.isfinite(a)]
-    delta = min(hi, max(lo, *informative)) if informative else hi
+    delta = min(hi, max(lo, *asks))
     how = (
         f"delta0 = {delta:.3g} from the start point ({len(asks)} pairs: {biactive} biactive, {strict} strictly "
         f"complementary, largest product {max(informative, default=0.0):.3g}; "

@@ -73,7 +73,8 @@ class Hopper:
     def initialpoint(self, t: int):
         if self.guess == "rest":
             return np.zeros(2), np.zeros(2), np.array([0.0, G]), np.zeros(1)
-        z, v, lam, f = self.hop_guess(float(self.times[t]))
+        # the guess of element t is used at its collocation point, the element's end (Radau, ncp = 1)
+        z, v, lam, f = self.hop_guess(float(self.times[min(t + 1, self.T)]))
         return np.array([z, v]), np.array([v, lam + f - G]), np.array([z, lam]), np.array([f])
 
     def get_complementarity_info(self):
