@@ -6,7 +6,7 @@ acts only at contact, z ≥ 0 ⊥ λ ≥ 0.  Reach z = 1 m at t_f = 1 s: J = ∫
 J = 10 and is a local minimum of the MPCC (any thrust below g is taken by the ground).
 
 The default loop reads δ0 from the start point (``solve/first_step.py``): the hop guess is strictly
-complementary at every pair but one (t = 0, biactive), so δ0 = 1e-4 and the first relaxed problem is already
+complementary at every pair (no ground force in the air), so δ0 = 1e-4 and the first relaxed problem is already
 close to the exact one — it does not let the ground carry the mass across a gap.  With δ0 = 1 (the former
 default) the first relaxed solve "levitates": λ·z ≤ 1 lets the ground hold the mass up, and the first step's
 objective is far below the final one.
