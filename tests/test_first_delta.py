@@ -3,6 +3,8 @@ the block-against-a-wall examples (examples/hopper.py, examples/block_wall.py) s
 
 from __future__ import annotations
 
+import logging
+
 import pyomo.environ as pe
 import pytest
 from pyomo.mpec import Complementarity, complements
@@ -54,7 +56,7 @@ def test_bad_first_delta_options_fail_at_the_call():
             mpcc_options(**bad)
 
 
-def test_a_failed_first_step_is_retried_at_a_looser_delta(ipopt):
+def test_a_failed_first_step_is_retried_at_a_looser_delta(ipopt, caplog):
     calls = []
 
     def first_run_stops(delta):  # the first relaxed solve may not take a step; later ones run normally
@@ -62,7 +64,14 @@ def test_a_failed_first_step_is_retried_at_a_looser_delta(ipopt):
         return {"max_iter": 0} if len(calls) == 1 else {}
 
     m = corner(1.0, 0.0)
-    out = solve_mpcc(m, step_options=first_run_stops, progress=False)
+    with caplog.at_level(logging.INFO, logger="pyomo_robocop.mpcc"):
+        out = solve_mpcc(m, step_options=first_run_stops)
+    retries = [
+        r.getMessage() for r in caplog.records if r.name == "pyomo_robocop.mpcc" and "retrying" in r.getMessage()
+    ]
+    assert retries == [
+        "first relaxed step failed at delta=1.000e-04; retrying from the start point at delta=1.000e-02"
+    ]
     assert calls[:2] == pytest.approx([1e-4, 1e-2])
     assert list(out.trace["status"][:2]) == ["max_iterations", "optimal"]
     assert out.status == "optimal" and out.objective == pytest.approx(0.5, abs=1e-8)

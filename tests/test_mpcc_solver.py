@@ -153,7 +153,7 @@ def test_result_and_certificate_serialise_to_strict_json(ipopt):
 # -- progress through logging ---------------------------------------------------------------------------
 def test_progress_goes_to_the_mpcc_logger(ipopt, caplog):
     with caplog.at_level(logging.INFO, logger="pyomo_robocop.mpcc"):
-        out = solve_mpcc(corner_model(), progress=True)
+        out = solve_mpcc(corner_model(), progress=True, delta0=1.0)  # issue 17: by default δ0 = 0.18 here
     lines = [r for r in caplog.records if r.name == "pyomo_robocop.mpcc" and r.levelno == logging.INFO]
     assert len(lines) == len(out.trace)
     assert lines[0].getMessage().startswith("step  1 relaxed ")

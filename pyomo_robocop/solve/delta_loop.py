@@ -45,7 +45,8 @@ def run_outer_loop(state: LoopState) -> None:
     config = state.config
     delta, how = start_delta(state.record, config)
     state.notes.append(how)
-    logger.debug("%s", how)
+    if config.progress is not False:
+        logger.debug("%s", how)
     backoffs = 0
     while True:
         if state.step >= config.max_outer:

@@ -17,8 +17,8 @@ former default δ0 = 1; a consistent guess (every pair strictly complementary, e
 
 **Retries.**  When the first relaxed solve fails (Ipopt infeasible, an iteration limit ...), it is run again
 from the start point with δ ← min(100·δ, top of the range), at most ``first_retries`` times (default 2), each
-logged at INFO on ``pyomo_robocop.mpcc`` and named in the result's message; a first step at the top of the
-range is not retried.
+logged on ``pyomo_robocop.mpcc`` (INFO; DEBUG with ``progress=False``) and named in the result's message;
+a first step at the top of the range is not retried.
 """
 
 from __future__ import annotations
@@ -93,7 +93,10 @@ def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
     if retries >= config.first_retries or delta >= hi * (1 - 1e-12):
         return None
     looser = min(hi, RETRY_FACTOR * delta)
-    logger.info(
-        "first relaxed step failed at delta=%.3e; retrying from the start point at delta=%.3e", delta, looser
+    logger.log(
+        logging.DEBUG if config.progress is False else logging.INFO,
+        "first relaxed step failed at delta=%.3e; retrying from the start point at delta=%.3e",
+        delta,
+        looser,
     )
     return looser
