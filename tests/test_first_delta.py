@@ -134,3 +134,14 @@ def test_the_block_stops_at_the_wall_without_entering_it(block_wall, guess, obje
     assert friction.abs().max() <= 0.3 * 9.81 + 1e-8  # inside the friction cone
     sliding = y["v_fwd"] > 1e-6
     assert (friction[sliding] - 0.3 * 9.81).abs().max() <= 1e-6  # sliding forward only on the cone's edge
+
+
+def test_a_boxed_pair_asks_for_its_distance_to_the_nearer_bound_times_its_function():
+    m = pe.ConcreteModel()
+    m.x = pe.Var(initialize=0.75)
+    m.y = pe.Var(initialize=2.0)
+    m.f = pe.Objective(expr=(m.x - 0.2) ** 2 + (m.y - 1) ** 2)
+    m.cc = Complementarity(expr=complements(pe.inequality(0, m.x, 1), m.x + m.y - 1))  # g = 1.75 at the start
+    pe.TransformationFactory("robocop.complementarity").apply_to(m)
+    delta, _ = start_delta(get_relaxation(m), mpcc_options())
+    assert delta == pytest.approx(0.25 * 1.75)

@@ -30,21 +30,11 @@ import pyomo.environ as pe
 from pyomo.dae import ContinuousSet, DerivativeVar
 
 from pyomo_robocop.errors import RobocopError
+from pyomo_robocop.model.time_sets import index_position, only_continuous_set
 
 
 class FromModelError(RobocopError, ValueError):
     """The model cannot be read into a Result as asked; the message says why."""
-
-
-def _time_position(comp: Any, time: ContinuousSet) -> int | None:
-    if not comp.is_indexed():
-        return None
-    pos = 0
-    for s in comp.index_set().subsets():
-        if s is time:
-            return pos
-        pos += s.dimen if isinstance(s.dimen, int) else 1
-    return None
 
 
 def _columns(comp: Any, time: ContinuousSet, pos: int, label: str) -> dict[str, list[float]]:
@@ -99,10 +89,7 @@ def result_from_model(
     """``cls`` (a Result) read from ``model`` (module docstring).  ``time``: the ContinuousSet (default the
     model's only one); ``controls``: Var components (or names) to report as controls."""
     if time is None:
-        sets = list(model.component_objects(ContinuousSet, descend_into=True))
-        if len(sets) != 1:
-            raise FromModelError(f"{model.name} has {len(sets)} ContinuousSets; pass time=<the one>")
-        time = sets[0]
+        time = only_continuous_set(model, FromModelError, "time")
     wanted = {id(model.find_component(c) if isinstance(c, str) else c) for c in controls}
     # pyomo.dae files a DerivativeVar under the Var ctype once it has discretised its set
     derivatives = [v for v in model.component_objects((pe.Var, DerivativeVar), descend_into=True)]
@@ -111,7 +98,7 @@ def result_from_model(
     groups: dict[str, dict[str, list[float]]] = {"x": {}, "dx": {}, "y": {}, "u": {}}
     params = {}
     for var in model.component_objects((pe.Var, DerivativeVar), descend_into=True):
-        pos = _time_position(var, time)
+        pos = index_position(var, time)
         if pos is None:
             if not var.is_indexed():
                 params[var.name] = np.nan if var.value is None else float(var.value)

@@ -53,11 +53,9 @@ def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
     """δ0 from the start point (module docstring) and one sentence saying how it was chosen."""
     lo, hi = config.delta0_range
     asks = []
-    for pair in measure(record).per_pair:
-        name, G, H = pair[0], pair[1], pair[2]
-        mcp = next((m for m in record.measured if m.name == name and m.kind == "mcp"), None)
-        if mcp is not None:  # boxed v ⊥ g: v's distance to its nearer bound against g
-            G = min(abs(G - mcp.lo), abs(mcp.hi - G)) if not math.isnan(G) else G
+    for pair, (_, G, H, _, _) in zip(record.measured, measure(record).per_pair):  # per_pair: same order
+        if pair.kind == "mcp" and not math.isnan(G):  # boxed v ⊥ g: v's distance to its nearer bound against g
+            G = min(abs(G - pair.lo), abs(pair.hi - G))
         asks.append(pair_ask(G, H, config.biactive_tol))
     if not asks:
         return hi, f"delta0 = {hi:.3g} (no pairs)"

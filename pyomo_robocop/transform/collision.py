@@ -27,6 +27,7 @@ from pyomo.core.base.transformation import Transformation, TransformationFactory
 from pyomo.dae import ContinuousSet
 
 from pyomo_robocop.model.symbolic import wrap_array
+from pyomo_robocop.model.time_sets import only_continuous_set
 from pyomo_robocop.problem import ProblemError, object_vertices, read_objects_info
 from pyomo_robocop.transform.collision_blocks import (
     DEFAULT_SEPARATION,
@@ -218,12 +219,7 @@ class CollisionAvoidanceTransformation(Transformation):
 def _time_set(model: pe.Block, time_set: ContinuousSet | None) -> ContinuousSet:
     """The ContinuousSet the blocks go on (the model's only one by default); it must be discretised."""
     if time_set is None:
-        sets = list(model.component_objects(ContinuousSet, descend_into=True))
-        if len(sets) != 1:
-            raise CollisionError(
-                f"{model.name} has {len(sets)} ContinuousSets; pass time=<the ContinuousSet> to choose one"
-            )
-        time_set = sets[0]
+        time_set = only_continuous_set(model, CollisionError, "time")
     if not time_set.get_discretization_info():
         raise CollisionError(
             f"{time_set.name} is not discretised: apply dae.collocation or dae.finite_difference first (the "

@@ -33,27 +33,18 @@ from pyomo.dae import ContinuousSet
 from pyomo.mpec import Complementarity
 
 from pyomo_robocop._pyomo_compat import complementarity_rule
+from pyomo_robocop.model.time_sets import only_continuous_set, set_position
 from pyomo_robocop.transform.complementarity_pairs import ComplementarityError
 
 PAIRS_AT = ("collocation", "points", "element_boundaries")
 DAE_TRANSFORMATIONS = ("dae.collocation", "dae.finite_difference")
 
 
-def _time_position(comp: Any, time_set: ContinuousSet) -> int | None:
-    """Position of ``time_set`` among ``comp``'s index sets (None if it is not one of them)."""
-    if not comp.is_indexed():
-        return None
-    for pos, s in enumerate(comp.index_set().subsets()):
-        if s is time_set:
-            return pos
-    return None
-
-
 def _set_aside(model: pe.Block, time_set: ContinuousSet) -> list[dict[str, Any]]:
     """Remove every Complementarity indexed by ``time_set`` from its block; returns what rebuilds each."""
     kept = []
     for comp in list(model.component_objects(Complementarity, descend_into=True)):
-        pos = _time_position(comp, time_set)
+        pos = set_position(comp, time_set)
         if pos is None:
             continue
         rule = complementarity_rule(comp)
@@ -112,12 +103,7 @@ def discretize(
     if pairs_at not in PAIRS_AT:
         raise ComplementarityError(f"pairs_at={pairs_at!r}: use one of {', '.join(PAIRS_AT)}")
     if wrt is None:
-        sets = list(model.component_objects(ContinuousSet, descend_into=True))
-        if len(sets) != 1:
-            raise ComplementarityError(
-                f"{model.name} has {len(sets)} ContinuousSets; pass wrt=<the one to discretise>"
-            )
-        wrt = sets[0]
+        wrt = only_continuous_set(model, ComplementarityError, "wrt")
     ncp = int(options.get("ncp", 1))
     if transformation == "dae.collocation" and pairs_at != "element_boundaries" and ncp > 1:
         raise ComplementarityError(
