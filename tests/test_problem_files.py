@@ -4,8 +4,11 @@ written the way spec §1 and §8 describe PyRoboCOP's own)."""
 
 from __future__ import annotations
 
+import importlib.util
+import logging
 import math
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -57,11 +60,14 @@ def test_a_missing_scipy_names_the_extra(monkeypatch):
         load_problem_file(DATA / "pyrobocop_style_scipy.py")
 
 
-def test_a_file_that_imports_scipy_solves_when_scipy_is_there(ipopt):
-    pytest.importorskip("scipy")
+def test_a_file_that_imports_scipy_solves_once_scipy_is_there(ipopt, monkeypatch):
+    if importlib.util.find_spec("scipy") is None:  # the suite's venv has no scipy: a stand-in module
+        monkeypatch.setitem(sys.modules, "scipy", types.ModuleType("scipy"))
     cls = load_problem_file(DATA / "pyrobocop_style_scipy.py")
     res = prc.solve(prc.transcribe(cls(), scheme="radau", ncp=1))
     assert res.status == "optimal"
+    # ½ Σ (x_k² + u_k²), x_k = x_{k-1} + ½ u_k, x0 = 1, two steps: u2 = -0.4 x1, u1 = -0.9 x1 → J = 18/29
+    assert res.objective == pytest.approx(18 / 29, rel=1e-9)
 
 
 def test_a_zero_norm_start_is_survived_by_a_nudged_retry(ipopt):
@@ -87,3 +93,20 @@ def test_failed_at_start_and_nudge_off(ipopt):
     run = run_ipopt(m, {"tol": 1e-8})
     assert run.status == "optimal" and "nudged" in run.message
     assert m.x.value == pytest.approx(0.5, abs=1e-6) and m.y.value == pytest.approx(0.0, abs=1e-6)
+
+
+def test_the_mpcc_loop_survives_a_zero_norm_start(ipopt, caplog):
+    """0 ≤ x1 ⊥ x2 ≥ 0, min (x1 - 1)² + (x2 - 1)² + ‖x‖ from x = 0: sqrt'(0) at the first evaluation of the first
+    relaxed step; the nudged run goes on to (0.5, 0) or (0, 0.5), J = 0.25 + 1 + 0.5 = 1.75 (closed form)."""
+    from pyomo.mpec import Complementarity, complements
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var([1, 2], bounds=(0, None), initialize=0.0)
+    m.f = pe.Objective(expr=(m.x[1] - 1) ** 2 + (m.x[2] - 1) ** 2 + pe.sqrt(m.x[1] ** 2 + m.x[2] ** 2))
+    m.cc = Complementarity(expr=complements(m.x[1] >= 0, m.x[2] >= 0))
+    with caplog.at_level(logging.WARNING, logger="pyomo_robocop.solve.ipopt"):
+        out = prc.solve_mpcc(m, progress=False)
+    assert out.status == "optimal", out.message
+    assert out.objective == pytest.approx(1.75, abs=1e-7)
+    nudged = [r for r in caplog.records if "failed at its first evaluation" in r.getMessage()]
+    assert len(nudged) == 1 and out.trace.iloc[0]["status"] == "optimal"  # the first step, nudged once

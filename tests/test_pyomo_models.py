@@ -62,6 +62,8 @@ def test_discretize_places_the_pairs_and_the_package_solves_and_reads_it(ipopt, 
     assert res.states["element"].tolist() == [*range(20), 19] and res.states["point"].tolist() == [0] * 20 + [1]
     assert res.states["z"].max() > 0.9 and (res.algebraic["lam"] * res.states["z"]).max() <= 1e-8
     assert res.names["x"] == ["z", "v"] and res.final_state == pytest.approx([pe.value(m.z[1]), pe.value(m.v[1])])
+    from_results = Result.from_model(m, outcome=results)  # Pyomo's SolverResults: the termination condition
+    assert from_results.status == "optimal" and from_results.objective == pytest.approx(res.objective)
     fig = res.plot(tmp_path / "hopper.png")
     assert (tmp_path / "hopper.png").stat().st_size > 0 and fig is not None
 
