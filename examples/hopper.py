@@ -13,8 +13,8 @@ objective is far below the final one.
 
 Measured (Ipopt 3.11.9, MUMPS): default settings from the hop guess: optimal, J = 1.0514405855, max z = 1.044,
 first step at δ = 1e-4 with J = 1.0513 (no levitation); δ0 = 1: optimal, J = 1.0341491551 (another local
-optimum), first step J = 0.376 (levitating: max λ·z = 1).  Run from the repository root:
-``python examples/hopper.py``.
+optimum), first step J = 0.376 (levitating: max λ·z = 0.99999995, the bound δ; from δ0 = 1e-4 it is
+9.9997e-5).  Run from the repository root: ``python examples/hopper.py``.
 """
 
 from __future__ import annotations

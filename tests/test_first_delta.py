@@ -112,6 +112,10 @@ def test_the_hopper_levitates_in_a_first_step_at_delta_one(hopper):
     first = res.info["trace"].iloc[0]
     assert first["delta"] == 1.0 and first["objective"] < 0.5 * res.objective  # the ground held the mass up
     assert res.status == "optimal" and res.objective == pytest.approx(1.0341491551, rel=1e-6)
+    # the first relaxed step alone: at δ = 1 the ground pushes across a gap up to the bound λ·z = δ = 1; from
+    # the δ0 the hop guess gives, 1e-4 at most (measured 0.99999995 and 9.9997e-5)
+    assert hopper.levitation(hopper.solve("hop", delta0=1.0, max_outer=1, polish=False)) > 0.9
+    assert hopper.levitation(hopper.solve("hop", max_outer=1, polish=False)) <= 1e-4 * (1 + 1e-6)
 
 
 # -- the block against a wall (examples/block_wall.py) ------------------------------------------------------------
