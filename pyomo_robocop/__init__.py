@@ -16,6 +16,7 @@ from pyomo_robocop.learned import DenseNetwork, GaussianProcess
 from pyomo_robocop.model import Mode, ModeError, ModeTranscription, Transcription, transcribe_modes
 from pyomo_robocop.ocp import OCP
 from pyomo_robocop.problem import ProblemError
+from pyomo_robocop.problem_files import ProblemFileError, load_problem_file
 from pyomo_robocop.results import Result
 
 # the ipopt runner and the MPCC solver: everything solve/ exports (its __all__)
@@ -25,6 +26,7 @@ from pyomo_robocop.solve import __all__ as _SOLVE_NAMES
 # the function prc.solve(tr, options=...); it shadows the subpackage as an attribute of this package
 # (its modules stay importable: from pyomo_robocop.solve import mpcc)
 from pyomo_robocop.solve.trajectory import solve  # noqa: F401  (in __all__ through _SOLVE_NAMES)
+from pyomo_robocop.transform import discretize
 
 __all__ = [
     "DenseNetwork",
@@ -34,10 +36,13 @@ __all__ = [
     "ModeTranscription",
     "OCP",
     "ProblemError",
+    "ProblemFileError",
     "Result",
     "RobocopError",
     "SweepError",
     "Transcription",
+    "discretize",
+    "load_problem_file",
     "transcribe",
     "transcribe_modes",
     "solve_many",
