@@ -17,7 +17,7 @@ $(PY):
 
 # the comparison notebooks (CasADi) are part of the test suite, so `make test` installs that extra too
 $(STAMP): setup.cfg pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare,distributed,sim]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare,distributed,sim,pyrobocop]'
 	touch $@
 
 ipopt: | $(PY)

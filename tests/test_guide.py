@@ -5,7 +5,8 @@ from pathlib import Path
 
 import pytest
 
-GUIDE = Path(__file__).resolve().parents[1] / "docs" / "guide"
+ROOT = Path(__file__).resolve().parents[1]
+GUIDE = ROOT / "docs" / "guide"
 BLOCKS = [
     pytest.param(block, id=f"{page.stem}-{i}")
     for page in sorted(GUIDE.glob("*.md"))
@@ -24,6 +25,6 @@ def test_the_guide_has_its_pages():
 
 
 @pytest.mark.parametrize("block", BLOCKS)
-def test_block_runs_verbatim(block, ipopt, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # blocks may write pictures into the working directory
+def test_block_runs_verbatim(block, ipopt, monkeypatch):
+    monkeypatch.chdir(ROOT)  # as the guide says: from the repository's root (blocks read tests/data/...)
     exec(compile(block, "<guide block>", "exec"), {"__name__": "__guide__"})
