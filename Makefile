@@ -26,12 +26,13 @@ ipopt: | $(PY)
 demo: setup
 	$(PY) examples/pushing_obstacles.py
 
+# one pytest worker per CPU; a test file stays on one worker (its module fixtures are computed once)
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n auto --dist loadfile tests
 
 # the long cases the suite runs in a short version (marked `slow`)
 test-slow: setup
-	$(PY) -m pytest -q -m slow tests
+	$(PY) -m pytest -q -n auto --dist loadfile -m slow tests
 
 compare: setup
 	$(PY) comparisons/run_all.py
