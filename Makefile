@@ -15,7 +15,7 @@ setup: $(STAMP) ipopt
 $(PY):
 	bash scripts/bootstrap_python.sh $(VENV)
 
-# the comparison notebooks (CasADi) are part of the test suite, so `make test` installs that extra too
+# the suite also runs the CasADi notebooks, Dask sweeps, MuJoCo loops and a scipy class file: make installs those extras
 $(STAMP): setup.cfg pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare,distributed,sim,pyrobocop]'
 	touch $@
