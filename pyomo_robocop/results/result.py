@@ -94,13 +94,12 @@ class Result:
         names = getattr(tr.data, "names", None) or {k: [f"{k}{i}" for i in range(n)] for k, n in _sizes(s)}
 
         def frame(points, times, columns, labels):
-            values = np.array([[pe.value(v, exception=False) for v in cols] for cols in columns], dtype=float)
-            df = pd.DataFrame(
-                values.reshape(len(points), len(labels)), index=pd.Index(times, name="time"), columns=labels
-            )
-            df["element"] = [pt.element for pt in points]
-            df["point"] = [pt.k for pt in points]
-            return df
+            values = np.array([[_value(v) for v in cols] for cols in columns], dtype=float)
+            values = values.reshape(len(points), len(labels))
+            data = {label: values[:, j] for j, label in enumerate(labels)}
+            data["element"] = np.array([pt.element for pt in points], dtype=np.int64)
+            data["point"] = np.array([pt.k for pt in points], dtype=np.int64)
+            return pd.DataFrame(data, index=pd.Index(times, name="time"))
 
         colloc = tr.collocation_points
         ctimes = [tr.collocation_time(pt) for pt in colloc]
@@ -207,6 +206,13 @@ class Result:
             complementarity=decode(payload.get("complementarity")),
             **frames,
         )
+
+
+def _value(v: Any) -> float | None:
+    """A variable's value as it stands (None when unset), an expression's evaluated (None if undefined)."""
+    if getattr(v, "is_variable_type", None) is not None and v.is_variable_type():
+        return v.value
+    return pe.value(v, exception=False)
 
 
 def _sizes(s: Any) -> list[tuple[str, int]]:
