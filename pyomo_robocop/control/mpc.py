@@ -10,7 +10,9 @@ and ``state()``).  At each sample ``t_k = k·Δ``:
 2. the horizon is re-solved, warm-started from the previous plan shifted by Δ (``shift=True``; else from the
    previous solution as it is, with its multipliers), within ``time_budget`` seconds when given;
 3. the plan's first control is applied for Δ (zero-order hold; Δ a whole number of the horizon's elements,
-   each element's control in turn).
+   each element's control in turn).  A plant whose input is not the problem's control takes
+   ``command(plan, offset, h)``: its input for the plan's element from ``offset`` to ``offset + h`` (e.g. a
+   pusher's velocity implied by a plan of contact forces); the trajectory still records the plan's controls.
 
 **Fallback.**  A solve that does not end ``optimal`` (or runs out of its budget: status ``time_limit``) is not
 used: the *previous* plan continues — its control at the current time offset (held at its last control past
@@ -104,6 +106,7 @@ def run_mpc(
     time_budget: float | None = None,
     shift: bool = True,
     on_step: Callable[[int, float, Resolver, Any], None] | None = None,
+    command: Callable[[Result, float, float], Any] | None = None,
 ) -> MpcResult:
     """Run the loop (module docstring) for ``duration`` seconds of plant time from the state ``x0``.
 
@@ -142,8 +145,8 @@ def run_mpc(
             solves.append((t, res.status, res.iterations, latency, res.objective, not ok, res.message))
         controls = [plan_control(plan, t - plan_time + j * h, names["u"], h) for j in range(per_sample)]
         rows.append((t, *x, *controls[0]))
-        for u in controls:
-            x = plant.step(u, h)
+        for j, u in enumerate(controls):
+            x = plant.step(u if command is None else command(plan, t - plan_time + j * h, h), h)
         t, k = t + delta, k + 1
     rows.append((t, *x, *[np.nan] * len(names["u"])))
     trajectory = pd.DataFrame(rows, columns=["time", *names["x"], *[f"u:{n}" for n in names["u"]]])

@@ -5,6 +5,11 @@
 0.05 s — with a cost that does not care which way up the pole is counted: ``1 + cos θ`` is 0 at θ = ±π, so
 the controller may swing either way.  The first plan starts from a guess that swings up (θ from 0 to π over
 the horizon): from the hanging rest the zero guess is a stationary point of the cost.
+
+``PusherSliderHorizon(goal)`` is :class:`~pyomo_robocop.testing.contacts.PlanarPusherSlipping`'s dynamics and
+pairs (the same bounds, μ, limit surface) on a short horizon — 25 elements of 0.1 s — with a running cost
+towards a goal pose instead of the goal pinned at the final time: what a receding horizon needs, since the goal
+is usually beyond the horizon's reach (the slider moves ≤ 0.083 m/s).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from pyomo_robocop.ocp import OCP
+from pyomo_robocop.testing.contacts import PlanarPusherSlipping
 from pyomo_robocop.testing.smooth import CartPole
 
 
@@ -60,3 +66,40 @@ def cartpole_horizon(T: int = 40, dt: float = 0.05, system: CartPole | None = No
 def upright_error(theta: np.ndarray) -> np.ndarray:
     """|θ − π| wrapped to [0, π]: the distance from upright whichever way the pole went round."""
     return np.abs((np.asarray(theta) - np.pi + np.pi) % (2 * np.pi) - np.pi)
+
+
+class PusherSliderHorizon(PlanarPusherSlipping):
+    """The pusher–slider on a horizon of ``T`` elements of ``dt`` s towards ``goal`` = (x, y, θ):
+    running cost w_p |p − p_goal|² + w_θ (θ − θ_goal)² + w_3 x3² + w_u |f|², the terminal cost ``terminal``
+    times the pose terms; no final-time bounds."""
+
+    bounds_finaltime = None  # the goal is a cost, not a constraint
+
+    def __init__(self, goal=(0.3, 0.1, 0.0), T: int = 25, dt: float = 0.1, weights=(10.0, 0.1, 0.01, 1e-3)):
+        super().__init__(goal[:2], T=T, dt=dt)
+        self.goal = tuple(float(g) for g in goal)
+        self.weights, self.terminal = weights, 10.0
+
+    def get_names(self):
+        return {"x": ["x", "y", "theta", "x3"], "y": ["y0", "y1", "y2", "y3"], "u": ["f_n", "f_t"]}
+
+    def pose_cost(self, x):
+        gx, gy, gth = self.goal
+        w_p, w_th = self.weights[:2]
+        return w_p * ((x[0] - gx) ** 2 + (x[1] - gy) ** 2) + w_th * (x[2] - gth) ** 2
+
+    def objective(self, t, x, xdot, y, u, params):
+        w_3, w_u = self.weights[2:]
+        return self.pose_cost(x) + w_3 * x[3] ** 2 + w_u * (u[0] ** 2 + u[1] ** 2)
+
+    def objective_mayer(self, x0, xf, params):
+        return self.terminal * self.pose_cost(xf)
+
+
+# How the pusher–slider horizon's pairs are handled per re-solve (options of the δ loop, solve/mpcc_options.py):
+PAIR_HANDLING = {
+    # our default: scholtes per pair, δ from 1 by κ = 0.1 to a measured residual of 1e-8, then the polish
+    "delta_loop": {},
+    # δ following Ipopt's barrier parameter inside one run down to 1e-6, accepted at a residual of 1e-5
+    "in_run": {"preset": "pyrobocop_reference", "tol": 1e-5},
+}
