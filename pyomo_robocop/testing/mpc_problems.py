@@ -100,6 +100,7 @@ class PusherSliderHorizon(PlanarPusherSlipping):
 PAIR_HANDLING = {
     # our default: scholtes per pair, δ from 1 by κ = 0.1 to a measured residual of 1e-8, then the polish
     "delta_loop": {},
-    # δ following Ipopt's barrier parameter inside one run down to 1e-6, accepted at a residual of 1e-5
-    "in_run": {"preset": "pyrobocop_reference", "tol": 1e-5},
+    # δ following Ipopt's barrier parameter inside one run (δ = max(δ_min, min(δ, μ))) to 1e-10, Ipopt tol 1e-8
+    # (μ then ends near 1e-9), accepted at a residual of 1e-4
+    "in_run": {"preset": "pyrobocop_reference", "delta_min": 1e-10, "tol": 1e-4, "options": {"tol": 1e-8}},
 }

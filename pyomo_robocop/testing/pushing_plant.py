@@ -113,17 +113,23 @@ def pusher_command(problem):
 
 
 # -- contact modes: the plan's and MuJoCo's ------------------------------------------------------------------
-MODES = ("stick", "slip up", "slip down")
+MODES = ("stick", "slip up", "slip down", "no force")
 SLIP_THRESHOLD = 0.02  # 1/s of x3 (0.9 mm/s at the contact): below it MuJoCo's contact sticks
+NO_FORCE = 1e-3  # f_n below it: both cone slacks sit at 0 and the pairs say nothing about the mode
 
 
 def plan_mode(plan: Result, offset: float, h: float) -> str:
     """The plan's contact mode on its element containing ``offset``: which side of each pair (y1 ⊥ y2,
     y0 ⊥ y3) sits at its bound (the smaller one) — y2 and y3 both: stick; y1 (f_t = μ f_n): slip up (ẋ3 > 0);
-    y0 (f_t = −μ f_n): slip down."""
-    algebraic = plan.algebraic.groupby("element", sort=True).head(1).set_index("element")
-    element = min(max(int(np.floor(offset / h + 1e-9)), 0), int(algebraic.index.max()))
-    y0, y1, y2, y3 = algebraic.loc[element, ["y0", "y1", "y2", "y3"]].to_numpy(dtype=float)
+    y0 (f_t = −μ f_n): slip down; "no force" when f_n < :data:`NO_FORCE` (the pusher only slides along)."""
+    first = [
+        frame.groupby("element", sort=True).head(1).set_index("element")
+        for frame in (plan.algebraic, plan.controls)
+    ]
+    element = min(max(int(np.floor(offset / h + 1e-9)), 0), int(first[0].index.max()))
+    y0, y1, y2, y3 = first[0].loc[element, ["y0", "y1", "y2", "y3"]].to_numpy(dtype=float)
+    if first[1].loc[element, "f_n"] < NO_FORCE:
+        return "no force"
     if y1 < y2:
         return "slip up"
     if y0 < y3:
@@ -131,8 +137,10 @@ def plan_mode(plan: Result, offset: float, h: float) -> str:
     return "stick"
 
 
-def simulated_mode(slip: float, threshold: float = SLIP_THRESHOLD) -> str:
+def simulated_mode(slip: float, threshold: float = SLIP_THRESHOLD, touching: bool = True) -> str:
     """MuJoCo's contact mode from the mean relative tangential velocity over hl (``PusherSliderPlant.slip``)."""
+    if not touching:
+        return "no force"
     if abs(slip) < threshold:
         return "stick"
     return "slip up" if slip > 0 else "slip down"
@@ -154,7 +162,7 @@ class ModeLog:
         """Complete the last sample's row with the plant's contact after its step."""
         if self._pending is not None:
             p = self.plant
-            self.rows.append((*self._pending, simulated_mode(p.slip), p.slip, p.in_contact))
+            self.rows.append((*self._pending, simulated_mode(p.slip, touching=p.in_contact), p.slip, p.in_contact))
             self._pending = None
 
     def frame(self):
@@ -169,7 +177,8 @@ def run_pushing_mpc(
 ):
     """The closed loop: :class:`~pyomo_robocop.testing.mpc_problems.PusherSliderHorizon` re-solved by a
     :class:`~pyomo_robocop.solve.resolver.Resolver` with the pairs handled as ``PAIR_HANDLING[handling]``,
-    against :class:`PusherSliderPlant` from the origin; every 0.1 s.  ``options``: Ipopt options (tol 1e-6).
+    against :class:`PusherSliderPlant` from the origin; every 0.1 s.  ``options``: Ipopt options over the
+    handling's.
     Returns (MpcResult, the :class:`ModeLog` frame)."""
     import pyomo_robocop as prc
     from pyomo_robocop.control import run_mpc
@@ -177,9 +186,9 @@ def run_pushing_mpc(
     from pyomo_robocop.testing.mpc_problems import PAIR_HANDLING, PusherSliderHorizon
 
     problem = PusherSliderHorizon(goal, T=T)
-    resolver = Resolver(
-        prc.transcribe(problem, scheme="radau", ncp=1), {"tol": 1e-6, **options}, **PAIR_HANDLING[handling]
-    )
+    mpcc = dict(PAIR_HANDLING[handling])
+    ipopt = {**mpcc.pop("options", {}), **options}
+    resolver = Resolver(prc.transcribe(problem, scheme="radau", ncp=1), ipopt, **mpcc)
     plant = PusherSliderPlant(problem)
     log = ModeLog(problem, plant)
     out = run_mpc(resolver, plant, np.zeros(4), duration, on_step=on_step, command=log)
@@ -190,3 +199,9 @@ def pose_error(trajectory, goal) -> np.ndarray:
     """Per row of a closed-loop trajectory: (position error in m, |θ − θ_goal| in rad)."""
     dp = np.hypot(trajectory["x"] - goal[0], trajectory["y"] - goal[1]).to_numpy()
     return np.column_stack([dp, np.abs(trajectory["theta"].to_numpy() - goal[2])])
+
+
+def mode_agreement(modes) -> float:
+    """The fraction of samples in which the plan pushed (f_n ≥ NO_FORCE) whose planned mode MuJoCo showed."""
+    pushed = modes[modes["plan"] != "no force"]
+    return float((pushed["plan"] == pushed["simulated"]).mean()) if len(pushed) else float("nan")
