@@ -124,7 +124,7 @@ def run_mpc(
         raise MpcError(f"sample_time {delta} must be a whole number of elements of {h} s (and duration > 0)")
     names = tr.data.names
     x = plant.reset(x0)
-    plan = _first_plan(resolver, x)
+    first = plan = _first_plan(resolver, x)
     start, rows, solves, t, fallbacks, k, plan_time = time.perf_counter(), [], [], 0.0, 0, 0, 0.0
     while t < duration - 1e-9:
         if k > 0:
@@ -156,7 +156,7 @@ def run_mpc(
         pd.DataFrame(solves, columns=columns),
         fallbacks,
         time.perf_counter() - start,
-        plan,
+        first,
         {key: list(names[key]) for key in ("x", "u")},
     )
 

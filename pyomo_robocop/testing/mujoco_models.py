@@ -58,6 +58,10 @@ PUSHER_RADIUS = 0.01  # m
 PUSHER_MASS = 0.05  # kg
 PUSHER_KP = 1000.0  # N/m, the pusher's position servo on its integrated velocity command
 PUSHER_KV = 10.0  # N·s/m, its damping (≈ 2√(kp m): no overshoot)
+# the pusher is free to follow the slider's µm-sized vertical motion on its soft feet (weightless, a weak
+# spring): held at a fixed height, the contact's friction would spend its whole cone on that vertical slip
+# and leave none along the face (measured: f_z = μ f_n, the contact sliding at any tangential force)
+PUSHER_Z_STIFFNESS = 10.0  # N/m
 
 
 def _feet(hl: float) -> list[tuple[float, float]]:
@@ -69,7 +73,8 @@ def _feet(hl: float) -> list[tuple[float, float]]:
 def pusher_slider_mjcf(problem, timestep: float = 0.001, table_friction: float = TABLE_FRICTION) -> str:
     """MJCF of :class:`~pyomo_robocop.testing.contacts.PlanarPusherSlipping`'s system (module docstring of
     :mod:`~pyomo_robocop.testing.pushing_plant`): slider joints (x, y, z, θ), pusher joints (x, y) in the world
-    frame, driven by two ``intvelocity`` actuators (ctrl: the pusher's velocity in m/s)."""
+    frame (and a free, weightless z), driven by two ``intvelocity`` actuators (ctrl: the pusher's velocity in
+    m/s)."""
     hl, hz, rf, r = problem.hl, SLIDER_HALF_HEIGHT, FOOT_RADIUS, PUSHER_RADIUS
     z = hz + rf  # the slider's centre height at rest; the pusher's centre moves in this plane
     feet = "\n".join(
@@ -95,9 +100,10 @@ def pusher_slider_mjcf(problem, timestep: float = 0.001, table_friction: float =
       <geom name="slider" type="box" size="{hl} {hl} {hz}" mass="{SLIDER_MASS}"/>
 {feet}
     </body>
-    <body name="pusher" pos="0 0 {z}">
+    <body name="pusher" pos="0 0 {z}" gravcomp="1">
       <joint name="pusher_x" type="slide" axis="1 0 0"/>
       <joint name="pusher_y" type="slide" axis="0 1 0"/>
+      <joint name="pusher_z" type="slide" axis="0 0 1" stiffness="{PUSHER_Z_STIFFNESS}" damping="0.5"/>
       <geom name="pusher" type="sphere" size="{r}" mass="{PUSHER_MASS}"/>
     </body>
   </worldbody>
@@ -114,7 +120,7 @@ def pusher_slider_mjcf(problem, timestep: float = 0.001, table_friction: float =
 
 
 def pusher_slider_maps(problem):
-    """(to_mujoco, from_mujoco) for the pusher–slider: x = (x, y, θ, x3) ↔ qpos = (x, y, z, θ, p_x, p_y),
+    """(to_mujoco, from_mujoco) for the pusher–slider: x = (x, y, θ, x3) ↔ qpos = (x, y, z, θ, p_x, p_y, p_z),
     the pusher's centre at (−hl − r, hl·x3) in the slider frame; qvel = 0 (a quasi-static state)."""
     hl, r, z0 = problem.hl, PUSHER_RADIUS, 0.0
 
@@ -122,7 +128,7 @@ def pusher_slider_maps(problem):
         c, s = np.cos(x[2]), np.sin(x[2])
         local = np.array([-hl - r, hl * x[3]])
         pusher = np.array([x[0], x[1]]) + np.array([[c, -s], [s, c]]) @ local
-        return np.array([x[0], x[1], z0, x[2], *pusher]), np.zeros(6)
+        return np.array([x[0], x[1], z0, x[2], *pusher, z0]), np.zeros(7)
 
     def from_mujoco(qpos, qvel):
         c, s = np.cos(qpos[3]), np.sin(qpos[3])

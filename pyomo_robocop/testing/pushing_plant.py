@@ -5,9 +5,11 @@
 table's friction (μ_s = 0.35, elliptic cones) acts at 25 equally loaded points — a discrete uniform pressure,
 whose mean distance from the centre (0.0337 m) is the class's c_m (0.0344 m) to 2 %.  The slider moves on
 slide joints x, y, z and a hinge about z: it cannot tip, and the z joint lets gravity load the feet.  The
-pusher is a sphere of radius 1 cm on two world slide joints at the slider's mid-height; pusher–slider friction
-μ = 0.3 (the class's), set on an explicit contact pair (MuJoCo would otherwise take the larger of two geoms'
-coefficients).
+pusher is a sphere of radius 1 cm on two world slide joints at the slider's mid-height (and a weightless z
+joint on a weak spring: held at a fixed height, the contact's elliptic cone went entirely to the µm vertical
+slip of the slider on its soft feet — measured f_z = μ f_n — and the pusher slid along the face at any
+tangential force); pusher–slider friction μ = 0.3 (the class's), set on an explicit contact pair (MuJoCo
+would otherwise take the larger of two geoms' coefficients).
 
 **Quasi-static.**  Table friction decelerates the slider at μ_s g ≈ 3.4 m/s²: from the class's largest speed
 (L·f_n,max ≈ 0.083 m/s) it stops within 25 ms and 1 mm, so its motion follows the pusher's with inertia
@@ -22,6 +24,12 @@ plan's slider pose and contact point (:func:`pusher_command`); MuJoCo's contact 
 sticks or slips and how the slider turns.  The actuators are ``intvelocity`` (the command integrated into a
 position reference, servo kp = 1000 N/m): the pusher lags its reference by force/kp (≤ ~2 mm) but moves at the
 commanded velocity.
+
+**Where MuJoCo and the class differ.**  The class's ellipsoidal limit surface with c = c_m turns the slider
+much more readily than MuJoCo's 25 Coulomb feet do: the same pusher velocity (the class's twist for f = (0.5,
+0) at x3 = −0.3, ω = 0.95 rad/s) turns MuJoCo's slider at 0.31 rad/s, the contact sliding at 0.5/s in x3
+instead of sticking.  So the plan's "stick" is often MuJoCo's "slip down" (the pusher slides towards the face's
+lower corner while the plan turns the slider); the closed loop corrects through the measured x3 and θ.
 
 **State map.**  x3 is the pusher centre's coordinate along the face in the slider frame over hl; the class's
 look-ahead term (p_y = hl (x3 + 0.1 (y2 − y3))) is not measured, so it is dropped (≤ 2.3 mm while slipping).
@@ -40,13 +48,13 @@ SETTLE = 0.05  # s of simulation after a reset: the feet sink into their soft co
 
 class PusherSliderPlant(MujocoPlant):
     """MuJoCo's pusher–slider; ``step(v, duration)`` with ``v`` the pusher's world velocity (m/s).  After each
-    step ``slip`` holds the step's mean tangential velocity of the pusher relative to the slider's contact
-    point, over ``hl`` (the units of the class's y2 − y3), and ``in_contact`` whether they touched."""
+    step ``slip`` holds the step's mean sliding velocity of the pusher along the face, over ``hl`` (the units
+    of the class's y2 − y3), ``in_contact`` whether they touched and ``contact_fraction`` for how much of it."""
 
     def __init__(self, problem, **mjcf):
         super().__init__(pusher_slider_mjcf(problem, **mjcf), *pusher_slider_maps(problem))
         self.problem = problem
-        self.slip, self.in_contact = 0.0, False
+        self.slip, self.in_contact, self.contact_fraction = 0.0, False, 0.0
         self._slider = self.model.body("slider").id
         self._pair = (self.model.geom("pusher").id, self.model.geom("slider").id)
 
@@ -60,19 +68,22 @@ class PusherSliderPlant(MujocoPlant):
         return self.state()
 
     def step(self, u, duration: float) -> np.ndarray:
-        slips, touching = [], False
-        steps = int(round(duration / self.timestep))
+        before = self.state()
+        steps, touching = int(round(duration / self.timestep)), 0
         super().step(u, self.timestep)  # checks u, holds it
-        for k in range(steps):
-            if k:
-                self._mj.mj_step(self.model, self.data)
-            slip, contact = self.contact_slip()
-            touching |= contact
-            if contact:
-                slips.append(slip)
-        self.slip = float(np.mean(slips)) if slips else 0.0
-        self.in_contact = touching
-        return self.state()
+        touching += self.contact_slip()[1]
+        for _ in range(steps - 1):
+            self._mj.mj_step(self.model, self.data)
+            touching += self.contact_slip()[1]
+        after = self.state()
+        # sliding displacement along the face over the step: the contact point's move in the slider frame,
+        # less the part due to the sphere's own turning relative to the face (r Δθ); from positions, so a
+        # contact that chatters within the step does not bias it
+        moved = self.problem.hl * (after[3] - before[3]) - PUSHER_RADIUS * (after[2] - before[2])
+        self.slip = moved / (self.problem.hl * duration)
+        self.in_contact = touching > 0
+        self.contact_fraction = touching / steps
+        return after
 
     def contact_slip(self) -> tuple[float, bool]:
         """(tangential velocity of the pusher relative to the slider at their contact, over hl; touching)."""
@@ -81,7 +92,7 @@ class PusherSliderPlant(MujocoPlant):
         theta = d.qpos[3]
         c, s = np.cos(theta), np.sin(theta)
         rel = d.qpos[4:6] - d.qpos[0:2]  # pusher centre from the slider centre, world
-        contact_point = rel - PUSHER_RADIUS * np.array([c, s])  # on the face, world
+        contact_point = rel + PUSHER_RADIUS * np.array([c, s])  # on the face (x = −hl in the slider frame)
         v_slider = d.qvel[0:2] + d.qvel[3] * np.array([-contact_point[1], contact_point[0]])
         v_rel = d.qvel[4:6] - v_slider
         return float(np.array([-s, c]) @ v_rel) / hl, touching
