@@ -9,7 +9,11 @@ the horizon): from the hanging rest the zero guess is a stationary point of the 
 ``PusherSliderHorizon(goal)`` is :class:`~pyomo_robocop.testing.contacts.PlanarPusherSlipping`'s dynamics and
 pairs (the same bounds, μ, limit surface) on a short horizon — 25 elements of 0.1 s — with a running cost
 towards a goal pose instead of the goal pinned at the final time: what a receding horizon needs, since the goal
-is usually beyond the horizon's reach (the slider moves ≤ 0.083 m/s).
+is usually beyond the horizon's reach (the slider moves ≤ 0.083 m/s).  Its limit surface's c (the ratio
+m_max/f_max) is ``c_scale``·c_m, by default 2 c_m: MuJoCo's slider on 25 Coulomb feet
+(:mod:`~pyomo_robocop.testing.pushing_plant`) turns about three times less readily than the ellipsoid with
+c_m predicts; measured on the 8 s loop to (0.3, 0.1, 0): final error 37.9 mm / 0.096 rad with c_m, 18.5 mm /
+0.053 rad with 2 c_m, 40.5 mm / 0.046 rad with 3 c_m.
 """
 
 from __future__ import annotations
@@ -71,12 +75,16 @@ def upright_error(theta: np.ndarray) -> np.ndarray:
 class PusherSliderHorizon(PlanarPusherSlipping):
     """The pusher–slider on a horizon of ``T`` elements of ``dt`` s towards ``goal`` = (x, y, θ):
     running cost w_p |p − p_goal|² + w_θ (θ − θ_goal)² + w_3 x3² + w_u |f|², the terminal cost ``terminal``
-    times the pose terms; no final-time bounds."""
+    times the pose terms; no final-time bounds; limit surface with c = ``c_scale``·c_m."""
 
     bounds_finaltime = None  # the goal is a cost, not a constraint
 
-    def __init__(self, goal=(0.3, 0.1, 0.0), T: int = 25, dt: float = 0.1, weights=(10.0, 0.1, 0.01, 1e-3)):
+    def __init__(
+        self, goal=(0.3, 0.1, 0.0), T: int = 25, dt: float = 0.1, weights=(10.0, 0.1, 0.01, 1e-3), c_scale=2.0
+    ):
         super().__init__(goal[:2], T=T, dt=dt)
+        self.Lmat = self.Lmat.copy()
+        self.Lmat[2, 2] /= c_scale**2  # c = c_scale·c_m (module docstring)
         self.goal = tuple(float(g) for g in goal)
         self.weights, self.terminal = weights, 10.0
 
