@@ -16,6 +16,18 @@ real-time factor and how often the plan's contact mode (first element: which sid
 bound) matched MuJoCo's (relative tangential velocity at the contact below 0.9 mm/s = stick); writes the
 slider's paths and the in-run loop's states to ``examples/output/pushing_mpc*.png``.
 
+Measured (8 s to the goal (0.3, 0.1, 0) from the origin, 79 re-solves each, load average 2.7 on 2 cores):
+
+    handling     final error         latency median / p95   fallbacks  real-time factor  modes matched
+    in_run       18.5 mm, 0.053 rad  374 ms / 844 ms        0          0.19              64 %
+    delta_loop    8.4 mm, 0.080 rad  582 ms / 2464 ms       0          0.09              79 %
+
+Comparable closed-loop accuracy (the δ loop nearer in position, the in-run loop in angle); the in-run handling
+is 1.6x faster at the median and 2.9x at the 95th percentile.  Most mismatches are a planned "stick" that
+MuJoCo slides ("slip up"): its slider turns less readily than the plan's limit surface (see
+``pyomo_robocop.testing.pushing_plant``).  Neither loop ends at the goal: pushing on one face cannot undo
+the x overshoot the short horizon (2.5 s) commits to while it steers y.
+
 Run from the repository root: ``python examples/pushing_mpc.py [--duration 8] [--goal 0.3 0.1 0]
 [--handling in_run]`` (needs the ``sim`` extra).
 """

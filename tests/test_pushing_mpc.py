@@ -99,8 +99,8 @@ def test_every_resolve_is_recorded_and_the_forced_failure_falls_back(short_loop)
 
 @pytest.mark.slow
 def test_pushing_example(ipopt, example_script, tmp_path):
-    """The example's 8 s in-run loop: measured 37.9 mm and 0.096 rad from the goal (0.3, 0.1, 0) at the end,
-    no fallback; the plan's mode matched MuJoCo's in about half of the samples it pushed."""
+    """The example's 8 s in-run loop: measured 18.5 mm and 0.053 rad from the goal (0.3, 0.1, 0) at the end,
+    no fallback; the plan's mode matched MuJoCo's in 64 % of the samples it pushed."""
     runs, numbers = example_script("pushing_mpc").main(["--handling", "in_run", "--plot", str(tmp_path / "p.png")])
     n = numbers["in_run"]
     assert n["position_error"] < 0.05 and n["angle_error"] < 0.15
