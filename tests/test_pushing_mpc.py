@@ -95,6 +95,8 @@ def test_every_resolve_is_recorded_and_the_forced_failure_falls_back(short_loop)
     assert failed.status.iloc[0] != "optimal"
     assert (solves[~solves.fallback].status == "optimal").all()
     assert (solves.latency > 0).all() and solves.iterations.notna().all()
+    # first_plan is the plan solved from x0 (the origin), not the loop's last plan
+    assert out.first_plan.states.iloc[0][["x", "y", "theta", "x3"]].to_numpy() == pytest.approx(0, abs=1e-9)
 
 
 @pytest.mark.slow
