@@ -10,7 +10,9 @@ and ``state()``).  At each sample ``t_k = k·Δ``:
 2. the horizon is re-solved, warm-started from the previous plan shifted by Δ (``shift=True``; else from the
    previous solution as it is, with its multipliers), within ``time_budget`` seconds when given;
 3. the plan's first control is applied for Δ (zero-order hold; Δ a whole number of the horizon's elements,
-   each element's control in turn).
+   each element's control in turn).  A plant whose input is not the problem's control takes
+   ``command(plan, offset, h)``: its input for the plan's element from ``offset`` to ``offset + h`` (e.g. a
+   pusher's velocity implied by a plan of contact forces); the trajectory still records the plan's controls.
 
 **Fallback.**  A solve that does not end ``optimal`` (or runs out of its budget: status ``time_limit``) is not
 used: the *previous* plan continues — its control at the current time offset (held at its last control past
@@ -96,6 +98,7 @@ def run_mpc(
     time_budget: float | None = None,
     shift: bool = True,
     on_step: Callable[[int, float, Resolver, Any], None] | None = None,
+    command: Callable[[Result, float, float], Any] | None = None,
 ) -> MpcResult:
     """Run the loop (module docstring) for ``duration`` seconds of plant time from the state ``x0``.
 
@@ -113,7 +116,7 @@ def run_mpc(
         raise MpcError(f"sample_time {delta} must be a whole number of elements of {h} s (and duration > 0)")
     names = tr.data.names
     x = plant.reset(x0)
-    plan = _first_plan(resolver, x)
+    first = plan = _first_plan(resolver, x)
     start, rows, solves, t, fallbacks, k, plan_time = time.perf_counter(), [], [], 0.0, 0, 0, 0.0
     while t < duration - 1e-9:
         if k > 0:
@@ -134,8 +137,8 @@ def run_mpc(
             solves.append((t, res.status, res.iterations, latency, res.objective, not ok, res.message))
         controls = [plan_control(plan, t - plan_time + j * h, names["u"], h) for j in range(per_sample)]
         rows.append((t, *x, *controls[0]))
-        for u in controls:
-            x = plant.step(u, h)
+        for j, u in enumerate(controls):
+            x = plant.step(u if command is None else command(plan, t - plan_time + j * h, h), h)
         t, k = t + delta, k + 1
     rows.append((t, *x, *[np.nan] * len(names["u"])))
     trajectory = pd.DataFrame(rows, columns=["time", *names["x"], *[f"u:{n}" for n in names["u"]]])
@@ -145,7 +148,7 @@ def run_mpc(
         pd.DataFrame(solves, columns=columns),
         fallbacks,
         time.perf_counter() - start,
-        plan,
+        first,
         {key: list(names[key]) for key in ("x", "u")},
     )
 
