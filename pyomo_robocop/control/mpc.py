@@ -7,7 +7,7 @@ and ``state()``).  At each sample ``t_k = k·Δ``:
 
 1. the plant's state is measured and set as the horizon's initial state (``on_step(k, t, resolver, plant)``
    may first change anything else: a reference, a bound, a disturbance);
-2. the horizon is re-solved, warm-started from the previous plan shifted by Δ (``shift=True``; else from the
+2. the horizon is re-solved, warm-started from the last good plan shifted to now (``shift=True``; else from the
    previous solution as it is, with its multipliers), within ``time_budget`` seconds when given;
 3. the plan's first control is applied for Δ (zero-order hold; Δ a whole number of the horizon's elements,
    each element's control in turn).  A plant whose input is not the problem's control takes
@@ -124,7 +124,7 @@ def run_mpc(
                 on_step(k, t, resolver, plant)
                 x = plant.state()  # measured after whatever the hook did (a push, ...)
             resolver.set_initial_state(x)
-            guess = shifted(resolver.last, t - plan_time) if shift else None
+            guess = shifted(plan, t - plan_time) if shift else None  # the last good plan, however old
             began = time.perf_counter()
             res = resolver.solve(initial_guess=guess, time_limit=time_budget)
             latency = time.perf_counter() - began
