@@ -8,7 +8,7 @@ wall times, the speed-up over serial, and two overheads: the engine's own submit
 that does nothing (median of 50), and the sweep's overhead per case, (wall · workers − Σ case seconds) / n —
 worker time not spent inside a case.  Writes ``comparisons/results/batch_throughput.md``.
 
-    python benchmarks/batch_throughput.py [--cases 40] [--repeats 3]
+    python benchmarks/batch_throughput.py [--cases 120] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def latency(client, n: int = 50) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", type=int, default=40)
+    parser.add_argument("--cases", type=int, default=120)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     from distributed import Client, LocalCluster

@@ -8,6 +8,7 @@ finished rows to an output a re-run can resume from (:mod:`~pyomo_robocop.batch.
 
 from __future__ import annotations
 
+import math
 import os
 import pickle
 import sys
@@ -30,6 +31,7 @@ from pyomo_robocop.errors import LOGGER
 
 COLUMNS = ["status", "objective", "iterations", "residual", "seconds", "worker", "seeded", "message", "key"]
 _LOG = LOGGER.getChild("batch")
+CASES_PER_TASK = 8  # on workers without warm starts: cases that share one task's submit → result cost
 
 
 def solve_many(
@@ -121,13 +123,20 @@ def _worker_count(client: Any, executor: Any, workers: int | None) -> int:
 
 
 def _chunks(rows, keys, warm_start: bool, n_workers: int, client: Any, executor: Any) -> list[Chunk]:
+    """Tasks: serially one chain (warm starts) or one case each; on workers, warm-start chains of neighbours
+    (2 per worker), else up to ``CASES_PER_TASK`` consecutive cases per task, at least 4 tasks per worker (a
+    task's fixed cost is shared by its cases; the rows of a task arrive when its last case is done)."""
     if not rows:
         return []
-    if not warm_start:
-        return [Chunk((r,), (k,)) for r, k in zip(rows, keys)]
-    order = neighbour_order(rows)
     serial = client is None and executor is None
-    pieces = chunks(order, 1 if serial else min(len(rows), 2 * n_workers))
+    if warm_start:
+        order = neighbour_order(rows)
+        pieces = chunks(order, 1 if serial else min(len(rows), 2 * n_workers))
+    elif serial:
+        pieces = [[i] for i in range(len(rows))]
+    else:
+        tasks = min(len(rows), max(4 * n_workers, math.ceil(len(rows) / CASES_PER_TASK)))
+        pieces = chunks(list(range(len(rows))), tasks)
     return [Chunk(tuple(rows[i] for i in piece), tuple(keys[i] for i in piece)) for piece in pieces]
 
 
