@@ -190,11 +190,6 @@ def _assemble(
 ) -> tuple[Transcription, float]:
     """The model of :func:`transcribe` and the seconds its discretisation took."""
     data = ProblemData(problem)
-    if data.sizes.n_cc > 0 and ncolloc > 1:
-        raise ProblemError(
-            f"complementarity pairs (n_cc = {data.sizes.n_cc}) need ncolloc = 1: the relaxation is defined "
-            "per element with one collocation point (spec §1.9)"
-        )
     m = pe.ConcreteModel(name=type(problem).__name__)
     m.ocp = pe.Block()
     weights = quadrature_weights(collocation_roots(scheme, ncolloc))
@@ -440,26 +435,48 @@ def _split_key(index: tuple) -> tuple:
 
 
 def _add_complementarity(tr: Transcription) -> None:
-    """One pyomo.mpec pair per declared pair and collocation point, each side measured from its bound."""
+    """One pyomo.mpec pair per declared pair and collocation point, each side measured from its bound; with
+    several points per element also the cross pairs ``cc_cross`` (:func:`_add_cross_complementarity`)."""
     pairs = tr.data.complementarity
     if pairs is None:
         return
-    d, n_d = tr.data, tr.sizes.n_d
     var1, flag1, var2, flag2 = pairs
-    sides = []
+    sides = {}
     for pt in tr.collocation_points:
-        e = pt.element
         y = tr.point_vars(pt)[2]
+        e = pt.element
         for i in range(len(var1)):
-            sides.append(
-                (pt.key, i, [_side(y, d, e, n_d, var1[i], flag1[i]), _side(y, d, e, n_d, var2[i], flag2[i])])
-            )
-    table = {(key, i): pair for key, i, pair in sides}
+            sides[pt, i] = (_side(tr, y, e, var1[i], flag1[i]), _side(tr, y, e, var2[i], flag2[i]))
+    table = {(pt.key, i): pair for (pt, i), pair in sides.items()}
     tr.block.cc = Complementarity(list(table), rule=lambda blk, *index: complements(*table[_split_key(index)]))
+    if tr.ncolloc > 1:
+        _add_cross_complementarity(tr, sides, len(var1))
 
 
-def _side(y: list, d: ProblemData, e: int, n_d: int, index: int, flag: int):
-    col = 2 * n_d + index
+def _add_cross_complementarity(tr: Transcription, sides: dict, n_pairs: int) -> None:
+    """0 ≤ G_i(t_j) ⊥ H_i(t_k) ≥ 0 for every two different collocation points j, k of one element: with the
+    pairs at each point this keeps the active side of every pair the same at all points of an element, so an
+    element holds one smooth piece of the dynamics and a switch can only happen at an element boundary (the
+    cross complementarity of Nurkanović et al.'s FESD).  Indexed by (key_j..., key_k..., i)."""
+    by_element: dict[int, list] = {}
+    for pt in tr.collocation_points:
+        by_element.setdefault(pt.element, []).append(pt)
+    table = {}
+    for points in by_element.values():
+        for pj in points:
+            for pk in points:
+                if pj is not pk:
+                    for i in range(n_pairs):
+                        table[(*_flat(pj.key), *_flat(pk.key), i)] = (sides[pj, i][0], sides[pk, i][1])
+    tr.block.cc_cross = Complementarity(list(table), rule=lambda blk, *index: complements(*table[index]))
+
+
+def _flat(key: Any) -> tuple:
+    return tuple(key) if isinstance(key, tuple) else (key,)
+
+
+def _side(tr: Transcription, y: list, e: int, index: int, flag: int):
+    d, col = tr.data, 2 * tr.sizes.n_d + index
     bound = d.ub[e, col] if flag else d.lb[e, col]
     if np.isinf(bound):
         raise ProblemError(

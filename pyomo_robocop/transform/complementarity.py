@@ -51,8 +51,8 @@ during the run, which a stock AMPL executable does not give out: :func:`pyomo_ro
 runs them in one solve with the executable ``make`` builds (``rule="barrier_in_run"``: the Param δ is
 replaced for that solve by an AMPL function of Ipopt's μ, :mod:`pyomo_robocop.solve.in_run`), or replaces
 them by an outer sequence of solves (``rule="barrier"``) with another executable.  With several
-collocation points every pair present in the model is relaxed where it is (the transcription itself
-refuses n_cc > 0 with ncolloc > 1).
+collocation points every pair present in the model is relaxed where it is (a transcription with ncp > 1
+has a pair at every point and cross pairs between the points of an element, ``cc_cross``).
 ``delta`` is a mutable Param: it enters the rows as a constant, so changing it rewrites only the bounds
 of the relaxed rows (the penalty forms carry ``1/δ`` as an objective coefficient).
 """
