@@ -36,7 +36,15 @@ def time_scale(tr: Transcription) -> float:
 
 def variable_points(tr: Transcription, kind: str, index: int) -> tuple[list, np.ndarray]:
     """(the variables of entry ``index`` of ``kind`` at its points, their times on the grid): states at
-    ``tr.points`` (the rows of ``Result.states``), the rest at the collocation points."""
+    ``tr.points`` (the rows of ``Result.states``), the rest at the collocation points.  Looked up once per
+    transcription (its components never change; a re-solve or an MPC loop asks at every solve)."""
+    cache = tr.__dict__.setdefault("_variable_points", {})
+    if (kind, index) not in cache:
+        cache[kind, index] = _variable_points(tr, kind, index)
+    return cache[kind, index]
+
+
+def _variable_points(tr: Transcription, kind: str, index: int) -> tuple[list, np.ndarray]:
     if kind == "x":
         return [tr.state_vars(pt)[index] for pt in tr.points], np.array([pt.time for pt in tr.points])
     slot = KINDS.index(kind)
