@@ -13,7 +13,7 @@ from typing import Any
 
 from pyomo.common.gc_manager import PauseGC
 
-from pyomo_robocop.model import transcription
+from pyomo_robocop.model import control_grid, transcription
 from pyomo_robocop.model.collocation import collocation_options
 from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.problem import ProblemError, has_hook
@@ -29,6 +29,7 @@ def transcribe(
     collision: dict[str, Any] | None = None,
     common_subexpressions: bool = False,
     *,
+    hold_controls: int | dict[int, int] | None = None,
     roots: str | None = None,
     ncolloc: int | None = None,
 ) -> Transcription:
@@ -40,7 +41,8 @@ def transcribe(
     :func:`~pyomo_robocop.transform.collision.add_user_objects`), added at every collocation point.  Returns
     a :class:`~pyomo_robocop.model.transcription.Transcription` (``tr.timing["build"]`` includes the blocks;
     the record is ``get_collision(tr.block)[-1]``); raises :class:`~pyomo_robocop.problem.ProblemError` on a
-    malformed class, or for ``collision`` options without objects.
+    malformed class, or for ``collision`` options without objects.  ``hold_controls=m`` (or ``{index: m}``):
+    piecewise-constant controls over intervals of ``m`` elements (:mod:`pyomo_robocop.model.control_grid`).
     """
     scheme, ncp = collocation_options(scheme, ncp, roots, ncolloc)
     objects = has_hook(problem, "get_objects_info")
@@ -56,6 +58,8 @@ def transcribe(
         with PauseGC():  # as the build of the model itself (model/transcription.py)
             add_user_objects(tr, **(collision or {}))
         tr.timing["build"] += time.perf_counter() - start
+    if hold_controls is not None:
+        control_grid.hold_controls(tr, hold_controls)
     return tr
 
 

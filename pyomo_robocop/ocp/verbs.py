@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from pyomo_robocop.model import Transcription, transcribe
+from pyomo_robocop.model.control_grid import hold_controls
 from pyomo_robocop.ocp.adapter import FINAL_TIME, FreeTimeTranscription, ProtocolAdapter
 from pyomo_robocop.ocp.checks import (
     FreeTime,
@@ -102,6 +103,7 @@ class OCP:
         self._start: list[float | None] = []
         self._end: list[tuple[float, float]] = []
         self._controls: list[_Variable] = []
+        self._holds: dict[int, int] = {}  # control index → elements per control interval
         self._algebraic: list[_Variable] = []
         self._params: list[_Variable] = []
         self._dynamics: dict[str, Callable] = {}
@@ -152,10 +154,15 @@ class OCP:
         self._start.append(start)
         return name
 
-    def control(self, name: str, lb=-np.inf, ub=np.inf, init=0.0):
+    def control(self, name: str, lb=-np.inf, ub=np.inf, init=0.0, hold: int = 1):
         """A control, one value per collocation point; ``init`` as for :meth:`state` (an array over the
-        points: one value per collocation point, as ``Result.controls`` has them)."""
-        return self._declare(self._controls, "control", name, lb, ub, init)
+        points: one value per collocation point, as ``Result.controls`` has them).  ``hold=m``: piecewise
+        constant over intervals of ``m`` elements (:mod:`pyomo_robocop.model.control_grid`)."""
+        if isinstance(hold, bool) or not isinstance(hold, int) or hold < 1:
+            raise ProblemError(f"control {name!r}: hold = {hold!r} must be a whole number of elements ≥ 1")
+        declared = self._declare(self._controls, "control", name, lb, ub, init)
+        self._holds[len(self._controls) - 1] = hold
+        return declared
 
     def algebraic(self, name: str, lb=-np.inf, ub=np.inf, init=0.0):
         """An algebraic variable, determined by :meth:`subject_to` equations or complementarity; ``init`` as
@@ -274,6 +281,8 @@ class OCP:
                 if isinstance(var.init, np.ndarray) and var.init.size not in (n, len(nodes)):
                     guess_values(what, var.init, np.zeros(n), nodes)  # raises: names the lengths it takes
                 set_profile(tr, kind, i, lambda t, init=var.init, what=what: guess_values(what, init, t, nodes))
+        if any(m > 1 for m in self._holds.values()):
+            hold_controls(tr, self._holds)
         return tr
 
     def solve(
