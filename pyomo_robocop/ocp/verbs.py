@@ -52,6 +52,7 @@ from pyomo_robocop.ocp.checks import (
     guess_values,
     interval,
 )
+from pyomo_robocop.ocp.switched import add_filippov
 from pyomo_robocop.problem import ProblemError
 from pyomo_robocop.results import Result
 from pyomo_robocop.solve import solve, solve_ocp_mpcc
@@ -206,6 +207,12 @@ class OCP:
         self._algebraic.append(_Variable(slack, lo, hi, 0.0))
         self._slacks.append(slack)
         self._equations.append((label, g, slack))
+
+    def switched(self, name: str, switching: Callable, signs: Any, dynamics: dict[str, list[Callable]]):
+        """Filippov dynamics in Stewart's form (:mod:`pyomo_robocop.ocp.switched`): ``switching(v)`` the n_c
+        switching functions, ``signs`` one row of signs per mode, ``dynamics`` {state: one function per mode}.
+        Returns the names of the mode weights θ (algebraic variables, in the results)."""
+        return add_filippov(self, name, switching, signs, dynamics)
 
     def complementarity(self, a: str, b: str):
         """0 ≤ a − lb_a ⊥ b − lb_b ≥ 0 for two algebraic variables (each measured from its lower bound)."""
