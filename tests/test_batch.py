@@ -153,3 +153,14 @@ def test_warm_start_chains_neighbours(ipopt, serial):
     pooled = prc.solve_many(pendulum_from, CASES, warm_start=True, executor="processes", workers=2)
     assert np.allclose(pooled.objective, serial.objective, rtol=1e-6, atol=0)
     assert pooled.seeded.sum() == len(CASES) - 4  # 2·workers = 4 chains (for balance), each seeded after its first
+
+
+def test_an_ocp_case_keeps_what_its_own_transcription_adds(ipopt):
+    """A free final time (and init= profiles) come from OCP.transcribe, as OCP.solve has them."""
+    from pyomo_robocop.testing.ocps import double_integrator
+
+    table = prc.solve_many(lambda T: double_integrator(T=T), [{"T": 20}])
+    direct = double_integrator(T=20).solve()
+    assert table.status[0] == direct.status == "optimal"
+    assert table.objective[0] == pytest.approx(direct.objective, rel=1e-9)
+    assert table.result[0].parameters["tf"] == pytest.approx(direct.parameters["tf"], rel=1e-9)

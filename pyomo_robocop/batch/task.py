@@ -15,7 +15,7 @@ import os
 import socket
 import time
 import traceback
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -130,9 +130,9 @@ def _describe(err: BaseException) -> str:
 
 def solve_problem(problem: Any, settings: Settings, seed: Result | None) -> tuple[Result, bool]:
     """``problem`` (a class, an OCP or a transcription) solved; returns the Result and whether it was seeded."""
-    if isinstance(problem, OCP):
-        problem = problem.problem()
-    if isinstance(problem, Transcription):
+    if isinstance(problem, OCP):  # its own transcription: free final time, init= profiles, held controls
+        tr = problem.transcribe(settings.scheme, settings.ncp)
+    elif isinstance(problem, Transcription):
         tr = problem
     elif has_hook(problem, "get_info"):
         tr = transcribe(problem, settings.scheme, settings.ncp)
@@ -160,19 +160,4 @@ def solve_problem(problem: Any, settings: Settings, seed: Result | None) -> tupl
 
 def compact(result: Result) -> Result:
     """``result`` without the objects that hold Pyomo components or Ipopt's log (the MPCC loop's record)."""
-    info = {k: v for k, v in result.info.items() if k != "mpcc"}
-    return Result(
-        result.status,
-        result.message,
-        result.objective,
-        result.iterations,
-        result.states,
-        result.derivatives,
-        result.algebraic,
-        result.controls,
-        result.parameters,
-        dict(result.timing),
-        info,
-        dict(result.names),
-        result.complementarity,
-    )
+    return replace(result, info={k: v for k, v in result.info.items() if k != "mpcc"})
