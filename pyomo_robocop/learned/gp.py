@@ -12,6 +12,8 @@ import pyomo.environ as pe
 from pyomo.core.expr import NegationExpression, ProductExpression, SumExpression, UnaryFunctionExpression
 
 from pyomo_robocop.learned._inputs import _array, _inputs, _named, _positive, _scalar, _vector, load_npz, save_npz
+from pyomo_robocop.learned.c_source import gp_source
+from pyomo_robocop.learned.compiled import compiled_calls
 from pyomo_robocop.model.symbolic import Sym
 
 
@@ -174,10 +176,25 @@ def _gp_sum(gp: GaussianProcess, w: list, S: Any) -> Any:
     return total
 
 
-def gp_expression(gp: GaussianProcess, inputs: Any) -> Any:
-    """Posterior mean of ``gp`` at ``inputs`` (d Pyomo expressions/variables/numbers or Sym) as a named
-    Pyomo expression; a :class:`Sym` when any input is one (for user-class code)."""
+def gp_expression(gp: GaussianProcess, inputs: Any, compiled: bool | str = "auto") -> Any:
+    """Posterior mean of ``gp`` at ``inputs`` (d Pyomo expressions/variables/numbers or Sym); a :class:`Sym`
+    when any input is one (for user-class code).
+
+    ``compiled``: ``"auto"`` (default) a call of the compiled AMPL function when a C compiler and ASL's
+    ``funcadd.h`` are available, else the expression; ``True`` the call or a
+    :class:`~pyomo_robocop.learned.compiled.LearnedCompileError`; ``False`` the named Pyomo expression."""
     raw, symbolic = _inputs(inputs, gp.n_inputs, "GaussianProcess")
+    calls = compiled_calls(
+        compiled,
+        f"GaussianProcess ({gp.n_points} points)",
+        "gp",
+        _gp_parts(gp),
+        raw,
+        lambda prefix: _gp_c(gp, prefix),
+        1,
+    )
+    if calls is not None:
+        return Sym(calls[0]) if symbolic else calls[0]
     # w_j = z_j / ℓ_j and S = ½|w|²: named, so the .nl file holds them once, not once per training point
     w = [
         _named((x - s) * (1.0 / (c * ell)))
@@ -186,6 +203,34 @@ def gp_expression(gp: GaussianProcess, inputs: Any) -> Any:
     S = _named(0.5 * sum(wj**2 for wj in w))
     mean = _named(gp.output_shift + (gp.output_scale * gp.signal) * _gp_sum(gp, w, S))
     return Sym(mean) if symbolic else mean
+
+
+def _gp_parts(gp: GaussianProcess) -> list:
+    """Everything the compiled mean depends on (hashed to name its library)."""
+    return [
+        gp.X,
+        gp.alpha,
+        gp.lengthscales,
+        gp.signal,
+        gp.input_shift,
+        gp.input_scale,
+        gp.output_scale,
+        gp.output_shift,
+    ]
+
+
+def _gp_c(gp: GaussianProcess, prefix: str) -> str:
+    b, a, sign = _gp_tables(gp)
+    return gp_source(
+        prefix,
+        shift=gp.input_shift,
+        coef=1.0 / (gp.input_scale * gp.lengthscales),
+        b=np.asarray(b),
+        a=np.asarray(a).reshape(len(b), gp.n_inputs),
+        sign=np.asarray(sign),
+        out_shift=gp.output_shift,
+        out_gain=gp.output_scale * gp.signal,
+    )
 
 
 def gp_block(gp: GaussianProcess, inputs: Any) -> pe.Block:

@@ -13,6 +13,8 @@ from pyomo.core.expr import ProductExpression, SumExpression
 from pyomo.mpec import Complementarity, complements
 
 from pyomo_robocop.learned._inputs import _array, _inputs, _named, _positive, _vector, load_npz, save_npz
+from pyomo_robocop.learned.c_source import network_source
+from pyomo_robocop.learned.compiled import compiled_calls
 from pyomo_robocop.model.symbolic import Sym
 
 ACTIVATIONS = ("tanh", "sigmoid", "softplus", "relu", "linear")
@@ -176,10 +178,15 @@ def _outputs(net: DenseNetwork, h: list) -> list:
     return [float(s) + float(c) * hj for hj, s, c in zip(h, net.output_shift, net.output_scale)]
 
 
-def network_expressions(net: DenseNetwork, inputs: Any) -> np.ndarray:
-    """Outputs of a smooth network at ``inputs`` as a 1-D object array of named Pyomo expressions (of Sym
-    when any input is one).  Hidden units are named expressions, each written once to the ``.nl`` file.
-    ReLU networks need auxiliary variables: use :func:`network_block` or :func:`network_residuals`."""
+def network_expressions(net: DenseNetwork, inputs: Any, compiled: bool | str = "auto") -> np.ndarray:
+    """Outputs of a smooth network at ``inputs`` as a 1-D object array of Pyomo expressions (of Sym when any
+    input is one).  ReLU networks need auxiliary variables: use :func:`network_block` or
+    :func:`network_residuals`.
+
+    ``compiled``: ``"auto"`` (default) calls of the compiled AMPL functions (one per output) when a C
+    compiler and ASL's ``funcadd.h`` are available, else expressions; ``True`` the calls or a
+    :class:`~pyomo_robocop.learned.compiled.LearnedCompileError`; ``False`` named Pyomo expressions (hidden
+    units each written once to the ``.nl`` file)."""
     if not net.smooth:
         raise ValueError(
             "network_expressions: this network has ReLU layers, which need auxiliary variables and "
@@ -187,13 +194,38 @@ def network_expressions(net: DenseNetwork, inputs: Any) -> np.ndarray:
             "network_residuals(net, inputs, y) in a user class"
         )
     raw, symbolic = _inputs(inputs, net.n_inputs, "DenseNetwork")
-    h = [_named(v) for v in _scaled_inputs(net, raw)]
-    for W, bias, act in zip(net.weights, net.biases, net.activations):
-        h = [_named(_pyomo_act(act, z)) for z in _affine(W, bias, h)]
+    sizes = " -> ".join(str(n) for n in (net.n_inputs, *(W.shape[0] for W in net.weights)))
+    calls = compiled_calls(
+        compiled,
+        f"DenseNetwork ({sizes})",
+        "net",
+        _net_parts(net),
+        raw,
+        lambda p: network_source(net, p),
+        net.n_outputs,
+    )
+    if calls is None:
+        h = [_named(v) for v in _scaled_inputs(net, raw)]
+        for W, bias, act in zip(net.weights, net.biases, net.activations):
+            h = [_named(_pyomo_act(act, z)) for z in _affine(W, bias, h)]
+        calls = _outputs(net, h)
     out = np.empty(net.n_outputs, dtype=object)
-    for i, e in enumerate(_outputs(net, h)):
+    for i, e in enumerate(calls):
         out[i] = Sym(e) if symbolic else e
     return out
+
+
+def _net_parts(net: DenseNetwork) -> list:
+    """Everything the compiled network depends on (hashed to name its library)."""
+    return [
+        *net.weights,
+        *net.biases,
+        *net.activations,
+        net.input_shift,
+        net.input_scale,
+        net.output_shift,
+        net.output_scale,
+    ]
 
 
 def network_residuals(net: DenseNetwork, inputs: Any, y: Any) -> tuple[np.ndarray, list]:
