@@ -4,10 +4,11 @@ The physics is that of ``examples/pendulum.py`` (spec §6.1): I ω̇ = τ - m g 
 reference's I = m g l².  We simulate it (RK4, random torques), record (θ, ω, τ) → ω̇, and fit a
 network ω̇ ≈ NN(sin θ, cos θ, ω, τ) with one tanh hidden layer of ``WIDTH`` units — in plain numpy (Adam on
 the mean squared error, fixed seed, a few seconds).  The swing-up is then the pendulum problem with the
-second ODE row replaced by the network (``pyomo_robocop.learned.network_expressions``; the ASL differentiates
-the tanh layers exactly), solved with the same settings (Radau K = 1, tol 1e-6), and compared with the
-physics model's solution: objective and the largest trajectory difference.  The network's controls are also
-replayed on the true physics (RK4) to show where the learned plan really ends.
+second ODE row replaced by the network (``pyomo_robocop.learned.network_expressions``: compiled to C as an AMPL
+imported function with exact derivatives when a C compiler is available, else Pyomo expressions that the ASL
+differentiates exactly; ``--expressions`` forces the latter), solved with the same settings (Radau K = 1,
+tol 1e-6), and compared with the physics model's solution: objective and the largest trajectory difference.
+The network's controls are also replayed on the true physics (RK4) to show where the learned plan really ends.
 
 Run from the repository root: ``python examples/pendulum_nn.py [--width 16]``.
 """
@@ -132,13 +133,14 @@ def replay(controls: np.ndarray, dt: float = 0.05, substeps: int = 20) -> np.nda
     return np.array(out)
 
 
-def compare(width: int = WIDTH, plot: Path | None = None) -> dict:
-    """Solve both swing-ups; returns the numbers compared (and writes a plot when ``plot`` is given)."""
+def compare(width: int = WIDTH, plot: Path | None = None, compiled: bool | str = "auto") -> dict:
+    """Solve both swing-ups; returns the numbers compared (and writes a plot when ``plot`` is given).
+    ``compiled``: the network's route (``network_expressions``: compiled C, or ``False`` Pyomo expressions)."""
     import pyomo_robocop as prc
 
     net, rmse = train(width)
     phys = prc.solve(prc.transcribe(InvertedPendulum(), scheme="radau", ncp=1), {"tol": 1e-6})
-    nn = prc.solve(prc.transcribe(NeuralPendulum(net), scheme="radau", ncp=1), {"tol": 1e-6})
+    nn = prc.solve(prc.transcribe(NeuralPendulum(net, compiled), scheme="radau", ncp=1), {"tol": 1e-6})
     xs_p = phys.states[["x0", "x1"]].to_numpy()
     xs_n = nn.states[["x0", "x1"]].to_numpy()
     u_n = nn.controls["u0"].to_numpy()
@@ -192,8 +194,11 @@ def main(argv: Sequence[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--width", type=int, default=WIDTH)
     parser.add_argument("--plot", type=Path, default=OUTPUT / "pendulum_nn.png")
+    parser.add_argument(
+        "--expressions", action="store_true", help="the network as Pyomo expressions, not compiled"
+    )
     args = parser.parse_args(argv)
-    out = compare(args.width, args.plot)
+    out = compare(args.width, args.plot, compiled=False if args.expressions else "auto")
     J_p, J_n = out["J_physics"], out["J_network"]
     print(f"network: 4 → {args.width} tanh → 1, held-out RMSE of ω̇ {out['train_rmse']:.2e} rad/s²")
     print(f"physics model: {out['status_physics']}, J = {J_p:.8g}, {out['iterations_physics']} iterations")

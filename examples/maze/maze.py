@@ -1,8 +1,10 @@
 """Circular maze with a learned one-step model (spec §6.12 style): steer the marble to a gate of each ring.
 
 The dynamics are the GP one-step model fitted by ``train.py`` on data from our simulator
-(``simulator.py``) and shipped as ``gp_ring<r>.npz``; the GP posterior mean enters the Pyomo model as an
-expression (``pyomo_robocop.learned.gp_expression``), so the ASL differentiates it exactly.
+(``simulator.py``) and shipped as ``gp_ring<r>.npz``; the GP posterior mean enters the Pyomo model through
+``pyomo_robocop.learned.gp_expression``: compiled to C as an AMPL imported function with exact first and
+second derivatives when a C compiler is available (``--expressions``: as Pyomo expressions, which the ASL
+differentiates exactly too, only slower).
 
     x = (θ, θ̇, β, β̇, γ, γ̇),  u = (u_β, u_γ) ∈ [-0.1, 0.1]² rad,  h = 1/30 s,  T = 90 steps (3 s)
     β⁺, β̇⁺, γ⁺, γ̇⁺  linear servo map;  a = GP(θ̇, sin θ, cos θ, β̄, γ̄)  (β̄ = (β + β⁺)/2, mid-step angle)
@@ -76,11 +78,12 @@ class RingSolution:
         return abs(self.planned[-1, 0] - RINGS[self.ring].gate)
 
 
-def solve_ring(ring: int, T: int = 90, options: dict | None = None) -> RingSolution:
-    """Optimise ring ``ring`` with the learned model, then apply the controls to the simulator."""
+def solve_ring(ring: int, T: int = 90, options: dict | None = None, compiled: bool | str = "auto") -> RingSolution:
+    """Optimise ring ``ring`` with the learned model (the GP compiled or as expressions: ``compiled`` as
+    ``gp_expression`` takes it), then apply the controls to the simulator."""
     import pyomo_robocop as prc
 
-    problem = MazeGP(ring, T, folder=HERE)
+    problem = MazeGP(ring, T, folder=HERE, compiled=compiled)
     t0 = time.perf_counter()
     tr = prc.transcribe(problem, scheme="explicit", ncp=1)
     build = time.perf_counter() - t0
@@ -176,10 +179,11 @@ def main(argv: Sequence[str] | None = None) -> list[RingSolution]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rings", type=int, nargs="+", default=[1, 2, 3, 4])
     parser.add_argument("--plot-dir", type=Path, default=OUTPUT)
+    parser.add_argument("--expressions", action="store_true", help="the GP as Pyomo expressions, not compiled")
     args = parser.parse_args(argv)
     solutions = []
     for ring in args.rings:
-        sol = solve_ring(ring)
+        sol = solve_ring(ring, compiled=False if args.expressions else "auto")
         res, ol = sol.result, sol.open_loop
         cap = "never" if ol.captured_at is None else f"at step {ol.captured_at} (t = {ol.captured_at * H:.2f} s)"
         print(

@@ -46,7 +46,7 @@ CFLAGS = ("-O2", "-shared", "-fPIC", "-Werror=implicit-function-declaration")
 ROUTES = (True, False, "auto")
 
 _LOCK = threading.Lock()  # guards the memos below and one build per library at a time in this process
-_LIBRARIES: dict[str, CompiledModel | LearnedCompileError] = {}
+_LIBRARIES: dict[tuple, CompiledModel | LearnedCompileError] = {}  # (hash, toolchain, library)
 _EXTERNALS: dict[tuple[str, str], Any] = {}
 _LOGGED: set[str] = set()
 
@@ -159,25 +159,26 @@ def compile_model(kind: str, parts: Sequence[Any], n_out: int, source: Callable[
     ``source(prefix)`` returns the C file whose AMPL functions are ``<prefix>_<k>``, k < ``n_out``."""
     key = fingerprint(kind, parts)
     with _LOCK:
-        known = _LIBRARIES.get(key)
-        if isinstance(known, LearnedCompileError):
-            raise known  # a failed build is not retried for every call site
-        if known is not None:
-            return known
         toolchain = find_toolchain()
         if isinstance(toolchain, str):
             raise LearnedCompileError(f"cannot compile a learned model: {toolchain}")
         prefix = f"robocop_{kind}_{key[:16]}"
         library = cache_dir() / f"{prefix}.so"
+        memo = (key, toolchain, library)
+        known = _LIBRARIES.get(memo)
+        if isinstance(known, LearnedCompileError):
+            raise known  # a failed build is not retried for every call site
+        if known is not None:
+            return known
         if not library.is_file():
             LOGGER.info("compiling %s into %s", kind, library)
             try:
                 build(source(prefix), library, toolchain)
             except LearnedCompileError as exc:
-                _LIBRARIES[key] = exc
+                _LIBRARIES[memo] = exc
                 raise
         compiled = CompiledModel(library, tuple(function_names(prefix, n_out)))
-        _LIBRARIES[key] = compiled
+        _LIBRARIES[memo] = compiled
         return compiled
 
 

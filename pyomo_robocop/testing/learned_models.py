@@ -187,15 +187,18 @@ class BeltDriveSubtask2:
 
 # -- pendulum through a tanh network -----------------------------------------------------------------
 class NeuralPendulum(InvertedPendulum):
-    """The swing-up with ω̇ given by a network instead of the physics."""
+    """The swing-up with ω̇ given by a network instead of the physics (``compiled``: the network's route,
+    as :func:`~pyomo_robocop.learned.network_expressions` takes it)."""
 
-    def __init__(self, net, **kw):
+    def __init__(self, net, compiled: bool | str = "auto", **kw):
         super().__init__(**kw)
         self.net = net
+        self.compiled = compiled
 
     def constraint(self, c, t, x, xdot, y, u, params):
         c[0] = xdot[0] - x[1]
-        c[1] = xdot[1] - network_expressions(self.net, [np.sin(x[0]), np.cos(x[0]), x[1], u[0]])[0]
+        inputs = [np.sin(x[0]), np.cos(x[0]), x[1], u[0]]
+        c[1] = xdot[1] - network_expressions(self.net, inputs, compiled=self.compiled)[0]
 
 
 # -- circular maze with a GP one-step model (spec §6.12 style) -----------------------------------------
@@ -233,10 +236,11 @@ def load_model(ring: int, folder: Path) -> tuple[GaussianProcess, np.ndarray]:
 class MazeGP:
     """Marble on ring ``ring`` driven to the gate: 6 states, 2 controls, explicit Euler on the learned map.
 
-    ``folder`` holds the fitted models ``gp_ring<r>.npz`` (examples/maze/).
+    ``folder`` holds the fitted models ``gp_ring<r>.npz`` (examples/maze/); ``compiled`` the GP's route, as
+    :func:`~pyomo_robocop.learned.gp_expression` takes it.
     """
 
-    def __init__(self, ring: int, T: int = 90, *, folder: Path):
+    def __init__(self, ring: int, T: int = 90, *, folder: Path, compiled: bool | str = "auto"):
         if ring not in RINGS:
             raise ValueError(f"ring = {ring}: the maze has rings 1, 2, 3, 4")
         self.ring = ring
@@ -247,6 +251,7 @@ class MazeGP:
         self.theta0 = START[ring]
         self.target = RINGS[ring].gate
         self.u_alpha, self.u_max = 0.2, 0.1
+        self.compiled = compiled
 
     def get_info(self):
         return self.n_d, self.n_a, self.n_u, self.n_p, self.n_cc, self.T, self.times, 0, 0
@@ -272,7 +277,7 @@ class MazeGP:
             nxt.append((c[0, 0] * a + c[0, 1] * ad + c[0, 2] * uu, c[1, 0] * a + c[1, 1] * ad + c[1, 2] * uu))
         mid_b = 0.5 * (x[2] + nxt[0][0])
         mid_g = 0.5 * (x[4] + nxt[1][0])
-        acc = gp_expression(self.gp, [x[1], np.sin(x[0]), np.cos(x[0]), mid_b, mid_g])
+        acc = gp_expression(self.gp, [x[1], np.sin(x[0]), np.cos(x[0]), mid_b, mid_g], compiled=self.compiled)
         omega = x[1] + H * acc
         return [x[0] + 0.5 * H * (x[1] + omega), omega, nxt[0][0], nxt[0][1], nxt[1][0], nxt[1][1]]
 
