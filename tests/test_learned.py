@@ -242,17 +242,19 @@ def test_softplus_network_gradient_matches_finite_differences():
         np.testing.assert_allclose(grad, fd, rtol=1e-6, atol=1e-8)
 
 
+@pytest.mark.parametrize("compiled", [False, "auto"])
 @pytest.mark.parametrize("act", ["tanh", "sigmoid", "softplus"])
-def test_asl_derivatives_pass_ipopts_checker(act, ipopt):
-    """First and second derivatives as the ASL computes them from the .nl file, against Ipopt's finite
-    differences (derivative_test second-order, its default relative tolerance 1e-4)."""
+def test_asl_derivatives_pass_ipopts_checker(act, compiled, ipopt):
+    """First and second derivatives as the ASL computes them from the .nl file (expressions, or the compiled
+    functions the file calls), against Ipopt's finite differences (derivative_test second-order, its default
+    relative tolerance 1e-4)."""
     rng = np.random.default_rng(10)
     Ws, bs, acts = random_net(rng, [act, act, "linear"])
     net = DenseNetwork(Ws, bs, acts)
     p = random_gp(rng, N=30)
     m = model_with_inputs(rng.normal(size=3))
-    out = network_expressions(net, m.x)
-    g = gp_expression(make_gp(p), [m.x[0], out[0], out[1]])
+    out = network_expressions(net, m.x, compiled=compiled)
+    g = gp_expression(make_gp(p), [m.x[0], out[0], out[1]], compiled=compiled)
     m.obj = pe.Objective(expr=g**2 + out[0] * out[1])
     m.con = pe.Constraint(expr=g + pe.tanh(out[1]) <= 10)
     run = prc.run_ipopt(m, {"derivative_test": "second-order", "max_iter": 0})
