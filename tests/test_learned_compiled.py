@@ -363,3 +363,15 @@ def test_pendulum_through_a_network_is_the_same_solve_on_both_routes(ipopt, exam
     assert runs[True].status == runs[False].status == "optimal"
     assert runs[True].objective == pytest.approx(runs[False].objective, rel=1e-8)
     assert sizes[True] < sizes[False] / 3
+
+
+@pytest.mark.slow
+@needs_compiler
+def test_maze_ring1_is_the_same_solve_on_both_routes(ipopt, example_script):
+    """examples/maze/maze.py, ring 1: the compiled GP gives the expression route's J to 1e-8 (observed 6e-11:
+    Ipopt stops both at tol 1e-6 after the same 8 iterations) and the same plan to 1e-7 rad."""
+    maze = example_script("maze/maze")
+    compiled, expressions = maze.solve_ring(1, compiled=True), maze.solve_ring(1, compiled=False)
+    assert compiled.result.objective == pytest.approx(expressions.result.objective, rel=1e-8)
+    assert compiled.result.iterations == expressions.result.iterations
+    np.testing.assert_allclose(compiled.planned, expressions.planned, atol=1e-7)
