@@ -7,7 +7,8 @@ time of an ``.nl`` file holding it at 10 points (one row each).  ``sizeof_expres
 expression at every use, so ``nodes_per_point`` over-counts shared subexpressions (most for networks, whose
 hidden units are shared by the next layer); ``nl_bytes`` is what the solver actually reads.  Ratios are
 against the smallest size, measured in the same process.  Writes ``comparisons/results/learned_size.csv``
-and ``.png``.
+and ``.png``.  (The compiled route, ``compiled=True``, is measured against this one by
+``benchmarks/learned_compiled.py``.)
 
 Run: ``python benchmarks/learned_size.py``.
 """
@@ -57,7 +58,7 @@ def bench_gp(N, rng):
     gp = GaussianProcess(rng.normal(size=(N, D)), rng.normal(size=N), rng.uniform(0.5, 3, D), 1.0)
     m = _model(rng)
     t0 = time.perf_counter()
-    exprs = [gp_expression(gp, [m.x[k, j] for j in range(D)]) for k in range(POINTS)]
+    exprs = [gp_expression(gp, [m.x[k, j] for j in range(D)], compiled=False) for k in range(POINTS)]
     build = (time.perf_counter() - t0) / POINTS
     m.rows = pe.Constraint(range(POINTS), rule=lambda m, k: exprs[k] <= 1e3)
     write, size = _nl_stats(m)
@@ -79,7 +80,7 @@ def bench_net(W, rng):
     )
     m = _model(rng)
     t0 = time.perf_counter()
-    exprs = [network_expressions(net, [m.x[k, j] for j in range(D)])[0] for k in range(POINTS)]
+    exprs = [network_expressions(net, [m.x[k, j] for j in range(D)], compiled=False)[0] for k in range(POINTS)]
     build = (time.perf_counter() - t0) / POINTS
     m.rows = pe.Constraint(range(POINTS), rule=lambda m, k: exprs[k] <= 1e3)
     write, size = _nl_stats(m)

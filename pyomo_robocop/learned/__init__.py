@@ -1,7 +1,15 @@
-"""Trained models as Pyomo expressions: a Gaussian-process posterior mean and a dense neural network.
+"""Trained models in Pyomo models: a Gaussian-process posterior mean and a dense neural network.
 
-The expressions are ordinary Pyomo algebra, so the ``.nl`` file carries them and the ASL differentiates
-them exactly (first and second derivatives) — no external function, no finite differences.
+Two routes (``compiled=`` of :func:`gp_expression` and :func:`network_expressions`), with the same values and
+exact first and second derivatives on both:
+
+* compiled (``"auto"``, the default, when a C compiler and ASL's ``funcadd.h`` exist): the parameters are
+  written as C and compiled into AMPL imported functions, one per output, cached per user by a hash of the
+  parameters (:mod:`.compiled`, :mod:`.c_source`); the model holds ``ExternalFunction`` calls, the ``.nl``
+  file one call per point, and Ipopt evaluates compiled code;
+* expressions (``compiled=False``, or ``"auto"`` without a compiler): ordinary Pyomo algebra, which the
+  ``.nl`` file carries and the ASL differentiates exactly.  The forms below are those of this route; the
+  compiled functions evaluate the same formulas.
 
 **Gaussian process** (:class:`GaussianProcess`): the posterior mean with an RBF/ARD kernel,
 
@@ -23,9 +31,10 @@ nothing overflows far from the data.
 
 Three ways to use them:
 
-* :func:`gp_expression`, :func:`network_expressions` — expressions of given input expressions (Pyomo
-  expressions, variables, numbers or the :class:`~pyomo_robocop.model.symbolic.Sym` objects a user class
-  receives in ``constraint``/``objective``; Sym in → Sym out).  Smooth networks only.
+* :func:`gp_expression`, :func:`network_expressions` — outputs (compiled calls or expressions, above) of
+  given input expressions (Pyomo expressions, variables, numbers or the
+  :class:`~pyomo_robocop.model.symbolic.Sym` objects a user class receives in ``constraint``/``objective``;
+  Sym in → Sym out).  Smooth networks only.
 * :func:`gp_block`, :func:`network_block` — a Pyomo ``Block`` for any model (``m.f = gp_block(gp, [m.x,
   m.y])``, then use ``m.f.output``); the network block holds the ReLU variables and pairs.
 * :func:`network_residuals` — ReLU networks inside a user class: the ReLU outputs and slacks are the
@@ -36,9 +45,12 @@ Each model also evaluates itself in numpy (:meth:`GaussianProcess.predict`, :met
 and saves/loads as ``.npz``.
 
 Modules: :mod:`~pyomo_robocop.learned.gp` (Gaussian process), :mod:`~pyomo_robocop.learned.network` (dense
-network), :mod:`~pyomo_robocop.learned._inputs` (the argument checks and input handling both share).
+network), :mod:`~pyomo_robocop.learned._inputs` (the argument checks and input handling both share),
+:mod:`~pyomo_robocop.learned.c_source` (their C source), :mod:`~pyomo_robocop.learned.compiled` (route, build,
+cache).
 """
 
+from pyomo_robocop.learned.compiled import LearnedCompileError
 from pyomo_robocop.learned.gp import GaussianProcess, gp_block, gp_expression
 from pyomo_robocop.learned.network import (
     ACTIVATIONS,
@@ -54,6 +66,7 @@ __all__ = [
     "SMOOTH",
     "DenseNetwork",
     "GaussianProcess",
+    "LearnedCompileError",
     "gp_block",
     "gp_expression",
     "network_block",

@@ -8,7 +8,8 @@ gradient and Hessian) separately, and the first call computes what all of them n
 
 Derivatives follow ``funcadd.h``: ``al->derivs[i]`` = ∂f/∂x_i, ``al->hes[i + j(j+1)/2]`` = ∂²f/∂x_i∂x_j for
 i ≤ j (ASL's packed upper triangle); the Hessian is computed only when ``al->hes`` is set.  The formulas are
-those of the expression route (:mod:`.gp`, :mod:`.network`), so both give the same numbers.
+those of the expression route (:mod:`.gp`, :mod:`.network`), so both give the same numbers; softplus is
+computed as ``max(z, 0) + log1p(exp(-|z|))``, the same function without the overflow of ``log(1 + exp z)``.
 """
 
 from __future__ import annotations
