@@ -73,3 +73,11 @@ def complementarity_arguments(cdata: Any) -> tuple:
     Pyomo keeps them in the private ``_args``; its public ``to_standard_form()`` rewrites the condition's own
     block instead, which a transformation that must leave the model untouched on error cannot use."""
     return tuple(cdata._args)
+
+
+# -- learned models (learned.compiled) ------------------------------------------------------------------------
+def external_call_target(expr: Any) -> tuple[Any, str, str]:
+    """(the ExternalFunction component, its library path, its function name) of an AMPL external-function call
+    expression; Pyomo keeps them in the private ``_fcn``, ``_library`` and ``_function``."""
+    fcn = expr._fcn
+    return fcn, fcn._library, fcn._function

@@ -17,6 +17,7 @@ import pyomo.environ as pe
 import pytest
 from pyomo.common.numeric_types import native_numeric_types
 
+from pyomo_robocop._pyomo_compat import external_call_target
 from pyomo_robocop.learned import DenseNetwork, GaussianProcess, gp_expression, network_expressions
 from pyomo_robocop.learned import compiled as comp
 from pyomo_robocop.learned.compiled import LearnedCompileError
@@ -99,7 +100,7 @@ def jet(node, xs, memo=None):
 
 def compiled_fgh(expr, point):
     """Value, gradient and full Hessian of a compiled call at ``point`` (through Pyomo's ctypes route)."""
-    f, g, h = expr._fcn.evaluate_fgh(list(point))
+    f, g, h = external_call_target(expr)[0].evaluate_fgh(list(point))
     n = len(point)
     H = np.zeros((n, n))
     for j in range(n):
@@ -191,7 +192,7 @@ def test_compiled_network_equals_expression_route(acts, cache):
     m, xs = _vars(rng, 4)
     expressions = network_expressions(net, xs, compiled=False)
     calls = network_expressions(net, xs, compiled=True)
-    assert len(calls) == 3 and len({c._fcn._function for c in calls}) == 3
+    assert len(calls) == 3 and len({external_call_target(c)[2] for c in calls}) == 3
     for _ in range(4):
         point = rng.normal(size=4) * 2
         for x, v in zip(xs, point):
@@ -215,9 +216,9 @@ def test_outputs_share_one_point_and_the_cache_follows_the_request(cache):
     p, q = rng.normal(size=4), rng.normal(size=4)
     reference = {k: [compiled_fgh(calls[k], p), compiled_fgh(calls[k], q)] for k in range(3)}
     for k in (2, 0, 1):
-        fcn = calls[k]._fcn
+        fcn = external_call_target(calls[k])[0]
         assert fcn.evaluate(list(p)) == reference[k][0][0]
-        other[k]._fcn.evaluate(list(q))
+        external_call_target(other[k])[0].evaluate(list(q))
         f, g, _ = fcn.evaluate_fgh(list(p), fgh=1)
         assert f == reference[k][0][0] and g == list(reference[k][0][1])
         np.testing.assert_array_equal(compiled_fgh(calls[k], p)[2], reference[k][0][2])
@@ -232,18 +233,18 @@ def test_library_is_cached_by_the_parameters_in_the_users_folder(cache, monkeypa
     builds = []
     real_build = comp.build
     monkeypatch.setattr(comp, "build", lambda *a: builds.append(a[1]) or real_build(*a))
-    first = gp_expression(gp, xs, compiled=True)._fcn._library
+    first = external_call_target(gp_expression(gp, xs, compiled=True))[1]
     assert os.path.isabs(first) and os.path.dirname(first) == str(cache.resolve())
     assert cache.stat().st_mode & 0o077 == 0  # created private
     same = GaussianProcess(
         gp.X.copy(), gp.alpha.copy(), gp.lengthscales, gp.signal, gp.input_shift, gp.input_scale, 2.0, 0.5
     )
     comp._LIBRARIES.clear()  # a new process: only the folder remembers
-    assert gp_expression(same, xs, compiled=True)._fcn._library == first
+    assert external_call_target(gp_expression(same, xs, compiled=True))[1] == first
     changed = GaussianProcess(
         gp.X, gp.alpha * (1 + 1e-15), gp.lengthscales, 1.3, gp.input_shift, gp.input_scale, 2.0, 0.5
     )
-    assert gp_expression(changed, xs, compiled=True)._fcn._library != first
+    assert external_call_target(gp_expression(changed, xs, compiled=True))[1] != first
     assert len(builds) == 2 and sorted(p.name for p in cache.iterdir() if p.suffix == ".so") == sorted(
         p.name for p in builds
     )

@@ -116,3 +116,12 @@ def test_the_transformation_record_uses_block_private_data():
     m.cc = Complementarity(expr=complements(m.x[1] >= 0, m.x[2] >= 0))
     pe.TransformationFactory("robocop.complementarity").apply_to(m)
     assert cc._private(m).relaxation is cc.get_relaxation(m)
+
+
+# -- learned models (learned.compiled) ------------------------------------------------------------------------
+def test_external_call_target_is_the_called_component_library_and_function():
+    m = pe.ConcreteModel()
+    m.x = pe.Var()
+    m.f = pe.ExternalFunction(library="/nonexistent/robocop_test.so", function="robocop_f")
+    fcn, library, function = compat.external_call_target(m.f(m.x, 2.0))
+    assert fcn is m.f and library == "/nonexistent/robocop_test.so" and function == "robocop_f"
