@@ -56,6 +56,10 @@ def _unary(name, a):
         return a.chain(t, 1 - t * t, -2 * t * (1 - t * t))
     if name == "log":
         return a.chain(np.log(v), 1 / v, -1 / v**2)
+    if name == "sin":
+        return a.chain(np.sin(v), np.cos(v), -np.sin(v))
+    if name == "cos":
+        return a.chain(np.cos(v), -np.sin(v), -np.cos(v))
     raise AssertionError(f"no rule for {name}")
 
 
@@ -376,3 +380,31 @@ def test_maze_ring1_is_the_same_solve_on_both_routes(ipopt, example_script):
     assert compiled.result.objective == pytest.approx(expressions.result.objective, rel=1e-8)
     assert compiled.result.iterations == expressions.result.iterations
     np.testing.assert_allclose(compiled.planned, expressions.planned, atol=1e-7)
+
+
+@needs_compiler
+@pytest.mark.parametrize("rule", ["barrier", "barrier_in_run"])
+def test_compiled_gp_in_a_delta_loop(rule, ipopt):
+    """A compiled GP inside an MPCC: the δ loop (rows rewritten every step, the NlCache never splicing a file
+    with external functions) and the in-run rule (a second function library, robocop_delta) both reach the
+    expression route's solution (1e-6: each loop stops at its own tolerance)."""
+    from pyomo.mpec import Complementarity, complements
+
+    from pyomo_robocop import solve_mpcc
+
+    rng = np.random.default_rng(8)
+    Z = rng.uniform(-2, 2, size=(30, 2))
+    gp = GaussianProcess.fit(Z, np.sin(Z[:, 0]) + 0.5 * Z[:, 1], [1.0, 1.0], 1.0, 1e-6)
+    solutions = {}
+    for compiled in (False, True):
+        m = pe.ConcreteModel()
+        m.a = pe.Var(bounds=(0, 2), initialize=0.5)
+        m.b = pe.Var(bounds=(0, 2), initialize=0.5)
+        m.cc = Complementarity(expr=complements(m.a >= 0, m.b >= 0))
+        m.obj = pe.Objective(
+            expr=(gp_expression(gp, [m.a, m.b], compiled=compiled) - 1.2) ** 2 + 0.1 * (m.a + m.b)
+        )
+        out = solve_mpcc(m, rule=rule, progress=False)
+        assert out.status == "optimal", out
+        solutions[compiled] = (m.a.value, m.b.value, pe.value(m.obj))
+    np.testing.assert_allclose(solutions[True], solutions[False], atol=1e-6)
