@@ -9,6 +9,14 @@ evaluation through the per-thread cache of ``learned.c_source``; points whose co
 time-invariant model) share one library.  Then the same NLP is solved on both routes, interleaved, and against
 CasADi through ``comparisons/harness.py`` (acrobot; a chain of point masses written for this script).
 
+Measured (2026-12-18, 2 rounds after a warm-up, medians, a loaded 2-vCPU VM): function evaluations per Ipopt
+iteration fall 3.4x on the acrobot (5.3 -> 1.45 ms; CasADi 1.07) and 2.3x on the chain per row (5.4 -> 2.3 ms;
+CasADi 1.07), and Ipopt's time on the acrobot drops to 0.95x CasADi's (2.57 vs 2.71 s, expressions 1.32x).  But
+the per-point form makes ASL treat each call's Hessian as dense (chain: Ipopt's own time per iteration 2x, a
+different local optimum), the per-row form shares nothing between rows, and the Python code generation per
+transcription (0.8-3.4 s) is as large as the gain of a one-shot solve.  So it stays here, not in the package: it
+would pay for re-solves of one transcription (MPC), with the code generated once per row structure.
+
 Run: ``PYTHONPATH=. python benchmarks/compiled_dynamics.py [--repeats 5]``; writes
 ``comparisons/results/compiled_dynamics.csv`` and ``.md``.
 """
