@@ -10,10 +10,11 @@ cache there, CasADi builds its functions) and is left out of the medians:
   (with its function evaluations), the evaluation part, the time to solution, the objective.
 * ``maze_example`` — the example's own transcription (explicit Euler, tol 1e-6): ``.nl`` size and write time
   and the solve, compiled vs expressions.
-* ``network_nl`` — ``.nl`` size and write time of a two-hidden-layer tanh network at 90 points, both routes.
+* ``network_nl`` — ``.nl`` size and write time of a two-hidden-layer tanh network at 90 points, both routes;
+* ``pendulum_example`` — examples/pendulum_nn.py's swing-up through its 16-unit network, both routes.
 
 Ratios are medians over the repeats of per-round ratios.  Run: ``python benchmarks/learned_compiled.py
-[--repeats 5]`` from the repository root
+[--repeats 5] [--parts ...]`` from the repository root
 (``PYTHONPATH=.`` for a worktree); writes ``comparisons/results/learned_compiled.csv`` and ``.md``.
 """
 
@@ -189,6 +190,45 @@ def network_nl(repeats: int, width: int = 128, points: int = 90) -> list[dict]:
     return rows
 
 
+def pendulum_example(repeats: int) -> list[dict]:
+    """examples/pendulum_nn.py: its 16-unit network (trained once), the swing-up on both routes."""
+    from common import example
+
+    from pyomo_robocop.testing.learned_models import NeuralPendulum
+
+    net, _ = example("pendulum_nn").train(16)
+    rows = []
+    for r in range(repeats + 1):
+        for route, compiled in (("compiled", True), ("expressions", False)):
+            start = time.perf_counter()
+            tr = prc.transcribe(NeuralPendulum(net, compiled), scheme="radau", ncp=1)
+            build = time.perf_counter() - start
+            write, size = _nl(tr.model)
+            res = prc.solve(tr, OPTIONS)
+            t = res.timing
+            rows.append(
+                {
+                    "case": "pendulum through a 16-unit tanh network (the example)",
+                    "route": route,
+                    "round": r,
+                    "status": res.status,
+                    "objective": res.objective,
+                    "iterations": res.iterations,
+                    "ipopt_s": t.get("ipopt_cpu", np.nan) + t.get("function_evaluations", np.nan),
+                    "function_evaluations_s": t.get("function_evaluations", np.nan),
+                    "total_s": build + t["solve_total"],
+                    "transcribe_s": build,
+                    "nl_write_s": write,
+                    "nl_bytes": size,
+                }
+            )
+    return rows
+
+
+PARTS = {"maze_harness": maze_harness, "maze_example": maze_example, "network_nl": network_nl}
+PARTS["pendulum_example"] = pendulum_example
+
+
 def summary(df: pd.DataFrame) -> pd.DataFrame:
     """Per case and route: medians over the timed rounds, and per-round ratios against the other routes."""
     timed = df[df["round"] > 0]
@@ -229,13 +269,15 @@ def summary(df: pd.DataFrame) -> pd.DataFrame:
 def main(argv=None) -> pd.DataFrame:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--parts", nargs="+", choices=list(PARTS), default=list(PARTS))
     args = parser.parse_args(argv)
-    rows = maze_harness(args.repeats) + maze_example(args.repeats) + network_nl(args.repeats)
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame([row for part in args.parts for row in PARTS[part](args.repeats)])
+    # a subset of the parts is written beside the full table, not over it
+    name = "learned_compiled" if args.parts == list(PARTS) else "learned_compiled_" + "_".join(args.parts)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    df.to_csv(RESULTS / "learned_compiled_runs.csv", index=False)
+    df.to_csv(RESULTS / f"{name}_runs.csv", index=False)
     table = summary(df)
-    table.to_csv(RESULTS / "learned_compiled.csv", index=False)
+    table.to_csv(RESULTS / f"{name}.csv", index=False)
     fmt = table.copy()
     for col in fmt.columns:
         if fmt[col].dtype.kind == "f":
@@ -245,7 +287,7 @@ def main(argv=None) -> pd.DataFrame:
         f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; {args.repeats} timed rounds after one "
         "warm-up, routes interleaved in each round; medians, ratios = medians of per-round ratios.\n\n"
     )
-    (RESULTS / "learned_compiled.md").write_text(
+    (RESULTS / f"{name}.md").write_text(
         "# Learned models: compiled C vs Pyomo expressions vs CasADi\n\n"
         + note
         + md_table(fmt, index=False)
