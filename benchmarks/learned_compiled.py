@@ -122,19 +122,20 @@ def _nl(model) -> tuple[float, int]:
         return time.perf_counter() - start, path.stat().st_size
 
 
-def maze_example(repeats: int) -> list[dict]:
+def example_runs(case: str, make_problem, scheme: str, repeats: int) -> list[dict]:
+    """An example's transcription (``make_problem(compiled)``) on both routes: ``.nl`` size and write, solve."""
     rows = []
     for r in range(repeats + 1):
         for route, compiled in (("compiled", True), ("expressions", False)):
             start = time.perf_counter()
-            tr = prc.transcribe(MazeGP(1, folder=MAZE, compiled=compiled), scheme="explicit", ncp=1)
+            tr = prc.transcribe(make_problem(compiled), scheme=scheme, ncp=1)
             build = time.perf_counter() - start
             write, size = _nl(tr.model)
             res = prc.solve(tr, OPTIONS)
             t = res.timing
             rows.append(
                 {
-                    "case": "maze ring 1, the example (explicit)",
+                    "case": case,
                     "route": route,
                     "round": r,
                     "status": res.status,
@@ -150,6 +151,13 @@ def maze_example(repeats: int) -> list[dict]:
             )
         print(" ".join(f"{x['route']} nl {x['nl_write_s']:.2f}s" for x in rows[-2:]), flush=True)
     return rows
+
+
+def maze_example(repeats: int) -> list[dict]:
+    def problem(compiled):
+        return MazeGP(1, folder=MAZE, compiled=compiled)
+
+    return example_runs("maze ring 1, the example (explicit)", problem, "explicit", repeats)
 
 
 def network_nl(repeats: int, width: int = 128, points: int = 90) -> list[dict]:
@@ -197,32 +205,8 @@ def pendulum_example(repeats: int) -> list[dict]:
     from pyomo_robocop.testing.learned_models import NeuralPendulum
 
     net, _ = example("pendulum_nn").train(16)
-    rows = []
-    for r in range(repeats + 1):
-        for route, compiled in (("compiled", True), ("expressions", False)):
-            start = time.perf_counter()
-            tr = prc.transcribe(NeuralPendulum(net, compiled), scheme="radau", ncp=1)
-            build = time.perf_counter() - start
-            write, size = _nl(tr.model)
-            res = prc.solve(tr, OPTIONS)
-            t = res.timing
-            rows.append(
-                {
-                    "case": "pendulum through a 16-unit tanh network (the example)",
-                    "route": route,
-                    "round": r,
-                    "status": res.status,
-                    "objective": res.objective,
-                    "iterations": res.iterations,
-                    "ipopt_s": t.get("ipopt_cpu", np.nan) + t.get("function_evaluations", np.nan),
-                    "function_evaluations_s": t.get("function_evaluations", np.nan),
-                    "total_s": build + t["solve_total"],
-                    "transcribe_s": build,
-                    "nl_write_s": write,
-                    "nl_bytes": size,
-                }
-            )
-    return rows
+    case = "pendulum through a 16-unit tanh network (the example)"
+    return example_runs(case, lambda compiled: NeuralPendulum(net, compiled), "radau", repeats)
 
 
 PARTS = {"maze_harness": maze_harness, "maze_example": maze_example, "network_nl": network_nl}
