@@ -3,7 +3,10 @@
 # VENV/bin/ipopt (Pyomo's SolverFactory('ipopt') runs it on .nl files).
 # Every driver this script compiles (recipes 2 and 3) publishes Ipopt's
 # barrier parameter to the AMPL function library VENV/bin/robocop_asl.so,
-# built with it from scripts/ipopt_driver/ (pyomo_robocop/solve/in_run.py).
+# built with it from scripts/ipopt_driver/ (pyomo_robocop/solve/in_run.py),
+# and comes with the persistent driver VENV/bin/robocop-ipopt-server (the
+# same Ipopt, reading a .nl once and re-solving it for new values:
+# pyomo_robocop/solve/server.py).
 #
 # Usage: scripts/provision_ipopt.sh VENV_DIR
 #        scripts/provision_ipopt.sh --source-only   (only unpack the driver source, print its path)
@@ -66,6 +69,7 @@ SRC=$WORK/src/coinor-ipopt   # unpacked Debian source of coinor-ipopt 3.11.9
 AMPL_DRIVER_SRC=$SRC/Ipopt/src/Apps/AmplSolver
 DRIVER_PATCH_DIR=$REPO_ROOT/scripts/ipopt_driver  # our TNLP subclass and AMPL function library
 FUNCLIB=$VENV_BIN/robocop_asl.so                  # installed beside the executable
+SERVER=robocop-ipopt-server                        # the persistent driver, installed beside it too
 BUILD=$WORK/build
 APTDIR=$WORK/apt             # private apt config/state for bookworm
 PREFIX=$WORK/bookworm-root   # bookworm .debs unpacked here (trixie only)
@@ -214,22 +218,28 @@ EOF
         echo "[ipopt] ampl_ipopt.cpp does not create its AmplTNLP in one place; cannot patch it" >&2
         return 1
     fi
-    log "compiling the AMPL driver"
-    g++ -O2 "${DRIVER_CPPFLAGS[@]}" -include "$BUILD/robocop_ipopt_config.h" \
-        -I"$coin_inc" -I"$ipopt_src/Common" -I"$ipopt_src/LinAlg" \
-        -I"$ipopt_src/LinAlg/TMatrices" -I/usr/include/ampl-netlib-solvers \
-        -I"$AMPL_DRIVER_SRC" -I"$DRIVER_PATCH_DIR" \
-        "$BUILD/ampl_ipopt_robocop.cpp" "$AMPL_DRIVER_SRC/AmplTNLP.cpp" \
+    local cxx=(g++ -O2 "${DRIVER_CPPFLAGS[@]}" -include "$BUILD/robocop_ipopt_config.h"
+        -I"$coin_inc" -I"$ipopt_src/Common" -I"$ipopt_src/LinAlg"
+        -I"$ipopt_src/LinAlg/TMatrices" -I/usr/include/ampl-netlib-solvers
+        -I"$AMPL_DRIVER_SRC" -I"$DRIVER_PATCH_DIR")
+    log "compiling the AMPL driver and the persistent driver"
+    "${cxx[@]}" -c "$AMPL_DRIVER_SRC/AmplTNLP.cpp" -o "$BUILD/AmplTNLP.o"
+    "${cxx[@]}" "$BUILD/ampl_ipopt_robocop.cpp" "$BUILD/AmplTNLP.o" \
         -o "$BUILD/ipopt.new" "${DRIVER_LIBIPOPT[@]}" "$@" -lamplsolver -ldl \
         -Wl,--export-dynamic-symbol=robocop_delta_value
+    # robocop-ipopt-server: reads a .nl once, then solves it again for new values sent over a pipe
+    # (scripts/ipopt_driver/robocop_server.cpp, pyomo_robocop/solve/server.py)
+    "${cxx[@]}" "$DRIVER_PATCH_DIR/robocop_server.cpp" "$BUILD/AmplTNLP.o" \
+        -o "$BUILD/$SERVER.new" "${DRIVER_LIBIPOPT[@]}" "$@" -lamplsolver -ldl
     gcc -O2 -fPIC -shared -I/usr/include/ampl-netlib-solvers "$DRIVER_PATCH_DIR/robocop_delta.c" \
         -o "$BUILD/robocop_asl.so.new" -lm
     mv "$BUILD/robocop_asl.so.new" "$BUILD/robocop_asl.so"
-    if ldd "$BUILD/ipopt.new" | grep 'not found'; then
+    if ldd "$BUILD/ipopt.new" "$BUILD/$SERVER.new" | grep 'not found'; then
         echo "[ipopt] the driver has unresolved libraries" >&2
         return 1
     fi
     ipopt_version "$BUILD/ipopt.new" >/dev/null
+    mv "$BUILD/$SERVER.new" "$BUILD/$SERVER"
     mv "$BUILD/ipopt.new" "$BUILD/ipopt"
 }
 
@@ -337,17 +347,19 @@ build_full() {
 install_driver() {
     rm -f "$TARGET"
     install -m 755 "$BUILD/ipopt" "$TARGET"
+    install -m 755 "$BUILD/$SERVER" "$VENV_BIN/$SERVER"
     install -m 644 "$BUILD/robocop_asl.so" "$FUNCLIB"
 }
 
 # Copy recipe 2's executable from the cache into $BUILD if it runs here
 # (its shared libraries are system packages; install them if missing).
 reuse_cached() {
-    [[ -x $CACHED && -f ${CACHED%/*}/robocop_asl.so ]] || return 1
+    [[ -x $CACHED && -f ${CACHED%/*}/robocop_asl.so && -x ${CACHED%/*}/$SERVER ]] || return 1
     apt_install libblas3 liblapack3 libgfortran5 libamplsolver0 || return 1
     ipopt_version "$CACHED" >/dev/null || return 1
     mkdir -p "$BUILD"
     cp "$CACHED" "$BUILD/ipopt"
+    cp "${CACHED%/*}/$SERVER" "$BUILD/$SERVER"
     cp "${CACHED%/*}/robocop_asl.so" "$BUILD/robocop_asl.so"
     echo full >"$RECIPE_STAMP"
 }
@@ -413,7 +425,7 @@ build_trixie_with_bookworm_libs() {
 
 install_system_coinor_ipopt() {
     apt_install coinor-ipopt
-    rm -f "$TARGET"
+    rm -f "$TARGET" "$VENV_BIN/$SERVER"  # no persistent driver for a system ipopt: the package uses files
     ln -s /usr/bin/ipopt "$TARGET"
 }
 
@@ -448,9 +460,10 @@ full_recipe_pending() {
 if [[ -x $TARGET ]] && version=$(ipopt_version "$TARGET"); then
     if full_recipe_pending; then
         log "$TARGET ($version) uses Debian 12's MUMPS 5.5; rebuilding with MUMPS 5.7 (recipe 2)"
-    elif [[ ! -L $TARGET && ! -f $FUNCLIB ]]; then
-        # one of our builds from before the barrier-parameter callback (a symlink is a system ipopt)
-        log "$TARGET ($version) has no $(basename "$FUNCLIB") beside it; rebuilding"
+    elif [[ ! -L $TARGET && ! ( -f $FUNCLIB && -x $VENV_BIN/$SERVER ) ]]; then
+        # one of our builds from before the barrier-parameter callback or the persistent driver
+        # (a symlink is a system ipopt)
+        log "$TARGET ($version) has no $(basename "$FUNCLIB") or $SERVER beside it; rebuilding"
     else
         log "$TARGET already works: $version"
         exit 0
@@ -474,10 +487,11 @@ case $codename in
         ;;
 esac
 # (the key also holds a digest of our driver patch and function library, so editing them rebuilds)
-patch_digest=$(cat "$DRIVER_PATCH_DIR"/robocop_tnlp.hpp "$DRIVER_PATCH_DIR"/robocop_delta.c | sha256sum | cut -c1-12)
+patch_digest=$(cat "$DRIVER_PATCH_DIR"/robocop_tnlp.hpp "$DRIVER_PATCH_DIR"/robocop_delta.c \
+    "$DRIVER_PATCH_DIR"/robocop_server.cpp | sha256sum | cut -c1-12)
 CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r2-$patch_digest/ipopt
 # a driver without a stamp predates recipe 2
-if [[ -x $BUILD/ipopt && -f $BUILD/robocop_asl.so ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
+if [[ -x $BUILD/ipopt && -f $BUILD/robocop_asl.so && -x $BUILD/$SERVER ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
     [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "${want_full:+full}${want_full:-driver}" ]]; then
     # Built earlier (for another venv) and still runs on this system.
     log "reusing the driver built earlier in $BUILD ($(cat "$RECIPE_STAMP" 2>/dev/null || echo 'recipe unknown'))"
@@ -494,6 +508,7 @@ else
             # the build trees (~150 MB) are not needed once the driver is linked
             rm -rf "$FULL"
             if mkdir -p "$(dirname "$CACHED")" && cp "$BUILD/robocop_asl.so" "${CACHED%/*}/robocop_asl.so" &&
+                cp "$BUILD/$SERVER" "${CACHED%/*}/$SERVER" &&
                 cp "$BUILD/ipopt" "$CACHED.new" && mv "$CACHED.new" "$CACHED"; then
                 log "cached the executable as $CACHED"
             else

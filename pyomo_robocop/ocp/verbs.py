@@ -321,11 +321,19 @@ class OCP:
             return solve_ocp_mpcc(tr, options=options, **mpcc)
         return solve(tr, {**WARM_RESOLVE, **(options or {})} if warm else options, time_limit=time_limit)
 
-    def solver(self, scheme: str = "radau", ncp: int = 1, options: dict | None = None, **mpcc: Any) -> Resolver:
+    def solver(
+        self,
+        scheme: str = "radau",
+        ncp: int = 1,
+        options: dict | None = None,
+        persistent: bool = True,
+        **mpcc: Any,
+    ) -> Resolver:
         """One transcribed model to solve again and again (:class:`~pyomo_robocop.solve.resolver.Resolver`):
-        change its initial state, parameters or bounds, then ``solve()`` warm-started from the last solution."""
+        change its initial state, parameters or bounds, then ``solve()`` warm-started from the last solution.
+        ``persistent``: solve in one live ipopt process (the persistent driver, where ``make`` built it)."""
         check_keywords("OCP.solver", mpcc, bool(self._pairs), None)
-        return Resolver(self.transcribe(scheme, ncp), options, **mpcc)
+        return Resolver(self.transcribe(scheme, ncp), options, persistent=persistent, **mpcc)
 
 
 def check_keywords(where: str, given: dict[str, Any], pairs: bool, time_limit: float | None) -> None:

@@ -120,7 +120,7 @@ def check_model_ready(model: pe.Block) -> None:
             )
 
 
-def _parse_log(log: str) -> tuple[str, str, int | None, dict[str, float]]:
+def parse_log(log: str) -> tuple[str, str, int | None, dict[str, float]]:
     exit_match = re.search(r"EXIT:\s*(.+)", log)
     iterations = re.search(r"Number of Iterations\.+:\s*(\d+)", log)
     timing = {}
@@ -173,7 +173,9 @@ def run_ipopt(
     ``keepfiles``: keep the ``.nl``, options, ``.sol`` and log files in the folder ``IpoptRun.files`` names
     (else they are removed in every outcome).  ``env``: variables set (a None value: removed) in the
     executable's environment only, over a copy of this process's.  ``nl_source``: what writes the ``.nl``
-    file (default: Pyomo's writer, :class:`~pyomo_robocop.solve.nl_source.PyomoNlWriter`).
+    file (default: Pyomo's writer, :class:`~pyomo_robocop.solve.nl_source.PyomoNlWriter`); a source that can solve
+    without files (an :class:`~pyomo_robocop.solve.nl_cache.NlCache` with the persistent driver,
+    :mod:`pyomo_robocop.solve.live`) does so unless ``keepfiles`` asks for the files.
 
     ``nudge``: when the run fails at its first evaluation (the executable cannot evaluate a function or
     derivative at the start point, e.g. ``sqrt'(0)`` of ``np.linalg.norm(v)`` with ``v = 0``), run once more
@@ -213,6 +215,11 @@ def _run_once(
     except IpoptOptionError as err:  # refused before anything runs: an error status naming the option
         return IpoptRun("error", str(err), None, None, {}, "", exe.path)
     source = nl_source if nl_source is not None else PyomoNlWriter(model)
+    live = None if keepfiles else getattr(source, "solve_live", None)
+    if live is not None:  # a cached file solved by a live ipopt process (module pyomo_robocop.solve.live)
+        run = live(checked, exe, time_limit, env, evaluate_objective)
+        if run is not None:
+            return run
     start = time.perf_counter()
     workdir = _make_workdir()
     run = None
@@ -355,7 +362,7 @@ def _interpret(
     if outcome.returncode != 0:
         reason = f"ipopt run failed: {exe.path} exited with code {outcome.returncode}"
         return IpoptRun("error", failure_message(reason, log), None, None, timing, log, exe.path)
-    status, message, iterations, parsed = _parse_log(log)
+    status, message, iterations, parsed = parse_log(log)
     timing.update(parsed)
     run = IpoptRun(status, message, iterations, None, timing, log, exe.path)
     sol = os.path.join(workdir, "model.sol")
@@ -370,7 +377,7 @@ def _interpret(
     except SolReadError as err:
         run.status, run.message = "error", f"Ipopt printed 'EXIT: {message}' but {err}"
         return run
-    _note_evaluation_errors(run, model, evaluate_objective)
+    note_evaluation_errors(run, model, evaluate_objective)
     return run
 
 
@@ -380,7 +387,7 @@ def _iterations(log: str) -> int | None:
     return int(rows[-1]) if rows else None
 
 
-def _note_evaluation_errors(run: IpoptRun, model: pe.Block, evaluate_objective: bool) -> None:
+def note_evaluation_errors(run: IpoptRun, model: pe.Block, evaluate_objective: bool) -> None:
     """Say in the message when the executable could not evaluate a function during the run, and evaluate the
     objective at the returned point: if it is undefined there, a converged status becomes ``error``."""
     errors = _EVALUATION_ERROR.findall(run.log)

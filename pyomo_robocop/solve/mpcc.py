@@ -154,16 +154,22 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
     declare_suffixes(model)
     variables = list(model.component_data_objects(pe.Var, descend_into=True))
     # where δ enters row bodies or the objective every step would be a full write anyway
-    cache = NlCache(model, exe, record) if config.nl_cache and record.delta_in_bounds and not in_run else None
+    cache = None
+    if config.nl_cache and record.delta_in_bounds and not in_run:
+        cache = NlCache(model, exe, record, live=config.persistent)
     base = {**DEFAULT_IPOPT, **config.options}
     initial = save_point(model, variables, first_delta(config))
     state = LoopState(model, record, config, exe, base, variables, initial, cache, start)
-    with progress_display(config.progress):
-        if in_run:
-            run_in_one(state, library)
-        else:
-            run_outer_loop(state)
-        res = finish(state)
+    try:
+        with progress_display(config.progress):
+            if in_run:
+                run_in_one(state, library)
+            else:
+                run_outer_loop(state)
+            res = finish(state)
+    finally:
+        if cache is not None:
+            cache.close()  # the loop's live ipopt process, if any
     obj, relaxed = objective_values(model, record)
     rule = config.rule if isinstance(config.rule, str) else "callable"
     return MpccResult(

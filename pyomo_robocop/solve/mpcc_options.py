@@ -165,6 +165,12 @@ def _declare_run(config: ConfigDict) -> None:
     )
     add("tee", ConfigValue(False, Bool, "log each Ipopt run's output (INFO, after the run)"))
     add("nl_cache", ConfigValue(True, Bool, "write the .nl once, later only its values (δ in bounds only)"))
+    add(
+        "persistent",
+        ConfigValue(
+            True, Bool, "with nl_cache: solve every step in one live ipopt process (robocop-ipopt-server)"
+        ),
+    )
 
 
 def _build_config() -> ConfigDict:

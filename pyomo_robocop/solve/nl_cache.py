@@ -40,85 +40,30 @@ user's row ``z >= delta``, say) the file is not cached: every solve then writes 
 
 from __future__ import annotations
 
+import math
+import logging
 import time
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pe
 from pyomo.common.collections import ComponentMap
-from pyomo.core.expr import SumExpression, identify_mutable_parameters
-from pyomo.core.expr.numvalue import native_numeric_types
+from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
 from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
-from pyomo_robocop.solve.ipopt import IpoptRun, run_ipopt
+from pyomo_robocop.solve.ipopt import IpoptRun, child_environment, run_ipopt
+from pyomo_robocop.solve.live import as_bound, no_value, run_from_reply
+from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_bounds, skip_lines
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
+from pyomo_robocop.solve.options import options_file_text
+from pyomo_robocop.solve.server import IpoptServer, find_server
 
+LOGGER = logging.getLogger("pyomo_robocop.solve.nl_cache")
 _INT_FLOAT = (int, float)
 _HEADER_LINES = 10  # the fixed header of a text ("g") .nl file
-
-
-class _Changed(Exception):
-    """Something other than values changed since the cached write: write the whole file."""
-
-
-def _bound_line(lb: Any, ub: Any, const: float | None = None) -> str:
-    """One ``r`` line for a row ``lb ≤ body + const ≤ ub`` (or, with ``const`` None, one ``b`` line for a
-    variable ``lb ≤ v ≤ ub``), as the writer emits it: type code, then the finite bounds."""
-    if const is not None:
-        lb = None if lb is None else lb - const
-        ub = None if ub is None else ub - const
-    if lb == ub:
-        return "3" if lb is None else f"4 {lb!s}"
-    if lb is None:
-        return f"1 {ub!s}"
-    if ub is None:
-        return f"2 {lb!s}"
-    return f"0 {lb!s} {ub!s}"
-
-
-def _skip_lines(text: str, pos: int, n: int) -> int:
-    for _ in range(n):
-        pos = text.index("\n", pos) + 1
-    return pos
-
-
-class _BoundRow:
-    """A row whose constant — and so its ``r`` line — follows δ.
-
-    The writer's constant of a sum is the running sum, in argument order, of its arguments' constants
-    (``AMPLRepn.append``).  The relaxation's products contribute none (``Relaxation.delta_in_bounds``), so
-    the constant is the sum of the constant arguments (``-δ``, ``-n·δ``), evaluated without walking the
-    products; a row whose body is not a sum is walked by the writer's visitor at every write.  The cached
-    write's re-rendering checks the result against the writer's own lines.
-    """
-
-    def __init__(self, index: int, con: Any):
-        self.index, self.con = index, con
-        lb, body, ub = con.to_bounded_expression()
-        constant = all(b is None or b.__class__ in native_numeric_types for b in (lb, ub))
-        self.bounds = con.to_bounded_expression(True)[::2] if constant else None
-        self.terms = None
-        if isinstance(body, SumExpression):
-            self.terms = [
-                a for a in body.args if a.__class__ in native_numeric_types or not a.is_potentially_variable()
-            ]
-
-    def line(self, visitor: Any) -> str:
-        """The row's ``r`` line at the current values."""
-        if self.terms is None:
-            lb, body, ub = self.con.to_bounded_expression(True)
-            return _bound_line(lb, ub, visitor.walk_expression((body, self.con, 0, 1)).const)
-        bounds = self.bounds or self.con.to_bounded_expression(True)[::2]
-        return _bound_line(*bounds, _sum_values(self.terms))
-
-
-def _sum_values(terms: list) -> float:
-    total = 0  # the writer's AMPLRepn starts its constant at 0 and adds in argument order
-    for term in terms:
-        total += term if term.__class__ in native_numeric_types else pe.value(term)
-    return total
 
 
 class NlCache:
@@ -126,8 +71,11 @@ class NlCache:
 
     ``executable`` the ipopt to run (default :func:`find_ipopt`); ``relaxation`` the model's
     :class:`~pyomo_robocop.transform.complementarity.Relaxation` — its δ may change between cached solves
-    when it enters only the rows' bounds.  After each :meth:`solve`, ``last_write`` is ``"full"`` or
-    ``"cached"`` and ``last_reason`` says why a full write was needed.
+    when it enters only the rows' bounds.  ``live``: solve through the persistent driver when it was built
+    beside the executable (:mod:`~pyomo_robocop.solve.live`; the file is then written once per structure and
+    its values sent to a live ipopt process).  After each :meth:`solve`, ``last_write`` is ``"full"``,
+    ``"cached"`` or ``"live"`` and ``last_reason`` says why a full write was needed.  :meth:`close` ends the
+    live process (so does garbage collection).
     """
 
     def __init__(
@@ -135,8 +83,12 @@ class NlCache:
         model: pe.Block,
         executable: IpoptExecutable | None = None,
         relaxation: Any = None,
+        live: bool = True,
     ):
         self.model = model
+        self.live = live
+        self._server: IpoptServer | None = None
+        self._server_env: dict[str, str] | None = None
         self.executable = executable or find_ipopt()
         self._writer = NLWriter()
         self._config = legacy_config(self._writer)
@@ -167,9 +119,9 @@ class NlCache:
                 now, then = self._fingerprint(), self._cached["fingerprint"]
                 changed = [part for part in now if now[part] != then[part]]
                 if changed:
-                    raise _Changed(f"changed since the cached write: {', '.join(changed)}")
+                    raise Changed(f"changed since the cached write: {', '.join(changed)}")
                 pieces = self._render()
-            except _Changed as why:
+            except Changed as why:
                 self.last_reason = str(why)
         if pieces is None:
             nl = self._full_write(path)
@@ -190,7 +142,7 @@ class NlCache:
         try:
             self._check_value_params(info)
             self._cache(text, info, fingerprint)
-        except (_Changed, ValueError, IndexError) as why:
+        except (Changed, ValueError, IndexError) as why:
             self._cached = None
             self.last_reason = f"not cacheable: {why}"
         return NlFile(self._symbol_map, info.variables, libraries(info), "full")
@@ -205,35 +157,36 @@ class NlCache:
             if id(comp) in own:
                 continue
             if any(id(p) in self._value_params for p in identify_mutable_parameters(comp.expr)):
-                raise _Changed(
+                raise Changed(
                     f"{comp.name} uses the relaxation's delta, which the cache rewrites only in its rows"
                 )
 
     def _cache(self, text: str, info: Any, fingerprint: dict) -> None:
         """Keep the static segments of ``text`` and the writer's order; verify by re-rendering."""
         if info.eliminated_vars or info.scaling is not None or info.external_function_libraries:
-            raise _Changed("presolve, scaling or external functions in the file")
+            raise Changed("presolve, scaling or external functions in the file")
         header = text.split("\n", _HEADER_LINES)[:_HEADER_LINES]
         n_vars, n_cons = (int(v) for v in header[1].split()[:2])
         if int(header[5].split()[1]):
-            raise _Changed("external functions in the file")
-        head_end = _skip_lines(text, 0, _HEADER_LINES)
+            raise Changed("external functions in the file")
+        head_end = skip_lines(text, 0, _HEADER_LINES)
         pos = head_end
         while text.startswith("S", pos):
             eol = text.index("\n", pos)
-            pos = _skip_lines(text, eol + 1, int(text[pos:eol].split()[1]))
+            pos = skip_lines(text, eol + 1, int(text[pos:eol].split()[1]))
         s_end = pos
         x_start = text.index("\nx", s_end - 1) + 1
         d_start = text.find("\nd", s_end - 1, x_start)
         expr_end = x_start if d_start < 0 else d_start + 1
-        r_start = _skip_lines(text, x_start + 1, int(text[x_start + 1 : text.index("\n", x_start)]) + 1)
-        b_start = _skip_lines(text, r_start, n_cons + 1)
-        tail_start = _skip_lines(text, b_start, n_vars + 1)
+        r_start = skip_lines(text, x_start + 1, int(text[x_start + 1 : text.index("\n", x_start)]) + 1)
+        b_start = skip_lines(text, r_start, n_cons + 1)
+        tail_start = skip_lines(text, b_start, n_vars + 1)
         if not (text.startswith("r", r_start) and text.startswith("b", b_start)):
-            raise _Changed("unexpected segment order")
+            raise Changed("unexpected segment order")
         r_lines = text[r_start:b_start].split("\n")[1:-1]
+        row_bounds = np.array([line_bounds(line) for line in r_lines], dtype=float).reshape(-1, 2)
         rows = {id(con): i for i, con in enumerate(info.constraints)}
-        bound_rows = [_BoundRow(rows[id(con)], con) for con in self._bound_rows if id(con) in rows]
+        bound_rows = [BoundRow(rows[id(con)], con) for con in self._bound_rows if id(con) in rows]
         self._cached = {
             "fingerprint": fingerprint,
             "variables": info.variables,
@@ -246,11 +199,13 @@ class NlCache:
             "head": text[:head_end],
             "expressions": text[s_end:expr_end],
             "r_lines": r_lines,
+            "rows": info.constraints,
+            "row_bounds": row_bounds,
             "bound_rows": bound_rows,
             "tail": text[tail_start:],
         }
         if "".join(self._render()) != text:
-            raise _Changed("re-rendering the first write did not reproduce the writer's file")
+            raise Changed("re-rendering the first write did not reproduce the writer's file")
 
     def _visitor(self) -> Any:
         return ampl_repn_visitor(self._config.export_defined_variables, self._sorter)
@@ -280,7 +235,7 @@ class NlCache:
         return f"x{len(lines)}\n" + "".join(lines)
 
     def _b_segment(self) -> str:
-        return "b\n" + "".join(_bound_line(*v.bounds) + "\n" for v in self._cached["variables"])
+        return "b\n" + "".join(bound_line(*v.bounds) + "\n" for v in self._cached["variables"])
 
     def _r_segment(self) -> str:
         c = self._cached
@@ -291,38 +246,43 @@ class NlCache:
             for row in c["bound_rows"]:
                 line = row.line(visitor)
                 if line[0] != lines[row.index][0]:
-                    raise _Changed(f"the bound type of {row.con.name} changed")
+                    raise Changed(f"the bound type of {row.con.name} changed")
                 lines[row.index] = line
         return "r\n" + "\n".join(lines) + ("\n" if lines else "")
 
     def _suffix_segments(self) -> tuple[str, str]:
         """(``S`` segments, ``d`` segment) from the export suffixes, in the writer's order."""
-        merged: dict[str, list] = {}
-        blocks = list(self.model.block_data_objects(active=True, descend_into=True, sort=self._sorter))
-        for block in reversed(blocks):  # higher-level suffixes override lower ones, as in the writer
-            for suffix in block.component_objects(pe.Suffix, active=True, descend_into=False, sort=self._sorter):
-                if suffix.export_enabled() and suffix:
-                    merged.setdefault(suffix.local_name, []).append(suffix)
         s_parts, dual = [], ""
-        for name, suffixes in merged.items():
-            types = {suffix.datatype for suffix in suffixes}
-            values = suffixes[0] if len(suffixes) == 1 else ComponentMap()
-            if len(suffixes) > 1:
-                for suffix in suffixes:
-                    values.update(suffix)
-            fields = self._place(values)
+        for name, types, fields in self._export_suffixes():
             if name == "dual":
                 if fields[1]:
                     dual = f"d{len(fields[1])}\n" + "".join(f"{i} {fields[1][i]!s}\n" for i in sorted(fields[1]))
                 continue
             if len(types) != 1 or next(iter(types)) not in (pe.Suffix.FLOAT, pe.Suffix.INT):
-                raise _Changed(f"export suffix {name!r} has no single numeric datatype")
+                raise Changed(f"export suffix {name!r} has no single numeric datatype")
             flag = 4 if next(iter(types)) == pe.Suffix.FLOAT else 0
             for kind, vals in enumerate(fields):
                 if vals:
                     s_parts.append(f"S{kind | flag} {len(vals)} {name}\n")
                     s_parts.append("".join(f"{i} {vals[i]!s}\n" for i in sorted(vals)))
         return "".join(s_parts), dual
+
+    def _export_suffixes(self) -> list[tuple[str, set, tuple[dict, dict, dict, dict]]]:
+        """(name, datatypes, values by place) of the active export suffixes, merged as the writer merges them."""
+        merged: dict[str, list] = {}
+        blocks = list(self.model.block_data_objects(active=True, descend_into=True, sort=self._sorter))
+        for block in reversed(blocks):  # higher-level suffixes override lower ones, as in the writer
+            for suffix in block.component_objects(pe.Suffix, active=True, descend_into=False, sort=self._sorter):
+                if suffix.export_enabled() and suffix:
+                    merged.setdefault(suffix.local_name, []).append(suffix)
+        out = []
+        for name, suffixes in merged.items():
+            values = suffixes[0] if len(suffixes) == 1 else ComponentMap()
+            if len(suffixes) > 1:
+                for suffix in suffixes:
+                    values.update(suffix)
+            out.append((name, {suffix.datatype for suffix in suffixes}, self._place(values)))
+        return out
 
     def _place(self, values: ComponentMap) -> tuple[dict, dict, dict, dict]:
         """Suffix values by (variable, row, objective, problem) index; keys not in the file are skipped,
@@ -332,7 +292,7 @@ class NlCache:
         for comp, val in values.items():
             if val.__class__ not in _INT_FLOAT:
                 if isinstance(val, dict):
-                    raise _Changed("a suffix value is a dict")
+                    raise Changed("a suffix value is a dict")
                 val = float(val)
             hit = place.get(id(comp))
             if hit is not None:
@@ -341,7 +301,7 @@ class NlCache:
                 if comp is self.model:
                     out[3][0] = val
                 elif getattr(comp, "ctype", None) in (pe.Var, pe.Constraint, pe.Objective) and comp.is_indexed():
-                    raise _Changed("a suffix holds an indexed component")
+                    raise Changed("a suffix holds an indexed component")
         return out
 
     def _fingerprint(self) -> dict[str, tuple]:
@@ -374,6 +334,119 @@ class NlCache:
             "mutable Param values": params,
             "named expressions": expressions,
         }
+
+    # -- the persistent route (module pyomo_robocop.solve.live) -------------------------------------------
+    def solve_live(
+        self,
+        options: dict[str, str],
+        exe: IpoptExecutable,
+        time_limit: float | None,
+        env: dict[str, str | None] | None,
+        evaluate_objective: bool,
+    ) -> IpoptRun | None:
+        """One solve by the live ipopt process of this file, for :func:`~pyomo_robocop.solve.ipopt.run_ipopt`
+        (its checked ``options``); None when it must go through files (no persistent driver beside ``exe``, a
+        file the cache cannot keep, an export suffix the driver does not take)."""
+        server = find_server(exe) if self.live else None
+        if server is None:
+            return None
+        start = time.perf_counter()
+        child = child_environment(env, NlFile(None, [], [], ""), [])
+        try:
+            if self._live_current(server, child):
+                self.last_write = "live"
+            else:
+                self._start_server(server, child)
+            x0, bounds, starts = self._value_arrays()
+        except Changed as why:
+            self.last_reason = f"not solved live: {why}"
+            self.close()
+            return None
+        c = self._cached
+        begin = ComponentMap((v, v.value) for v in c["variables"])
+        prepared = time.perf_counter() - start
+        live = self._server
+        reply = live.solve(options_file_text(options), x0, bounds, starts, time_limit)
+        if reply.died and not live.replies:  # a driver that cannot run here: files from now on
+            LOGGER.warning(
+                "the persistent driver %s ended before its first reply (%s); using files", server, reply.died
+            )
+            self.live = False
+            self.close()
+            return None
+        run = run_from_reply(
+            self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective
+        )
+        run.start, run.nl_write = begin, self.last_write
+        run.timing["nl_write"] = prepared
+        run.timing["solve_total"] = time.perf_counter() - start
+        return run
+
+    def _live_current(self, server: str, child: dict[str, str]) -> bool:
+        """Whether the live process holds this model's current file (only values changed since)."""
+        if self._server is None or self._cached is None or self._server.server != server:
+            return False
+        if self._server_env != child:
+            self.last_reason = "the environment of the ipopt process changed"
+            return False
+        now, then = self._fingerprint(), self._cached["fingerprint"]
+        changed = [part for part in now if now[part] != then[part]]
+        if changed:
+            self.last_reason = f"changed since the cached write: {', '.join(changed)}"
+        return not changed
+
+    def _start_server(self, server: str, child: dict[str, str]) -> None:
+        """Write the file in full and start a live process on it (ending the one before)."""
+        self.close()
+        live = IpoptServer(server, child)
+        try:
+            self._full_write(live.nl_path)
+            self.last_write = "full"
+            if self._cached is None:
+                raise Changed(self.last_reason)
+        except BaseException:
+            live.close()
+            raise
+        live.n, live.m = len(self._cached["variables"]), len(self._cached["rows"])
+        self._server, self._server_env = live, child
+
+    def _value_arrays(self) -> tuple[np.ndarray, tuple, tuple]:
+        """The values the file route writes into the ``x``, ``b``, ``r``, ``d`` and ``S`` segments, as arrays:
+        (x0, (xl, xu, gl, gu), (row duals, zL, zU)) — NaN for a missing start, ±inf for a missing bound, a
+        missing bound multiplier 0 (as ASL fills a suffix), a start not given at all None."""
+        c = self._cached
+        variables = c["variables"]
+        n, m = len(variables), len(c["rows"])
+        x0 = np.fromiter((no_value(v.value) for v in variables), float, n)
+        bounds = [v.bounds for v in variables]
+        xl = np.fromiter((as_bound(b[0], -math.inf) for b in bounds), float, n)
+        xu = np.fromiter((as_bound(b[1], math.inf) for b in bounds), float, n)
+        gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()
+        if c["bound_rows"]:
+            visitor = self._visitor()
+            for row in c["bound_rows"]:
+                line = row.line(visitor)
+                if line[0] != c["r_lines"][row.index][0]:
+                    raise Changed(f"the bound type of {row.con.name} changed")
+                gl[row.index], gu[row.index] = line_bounds(line)
+        starts: dict[str, np.ndarray] = {}
+        for name, _, fields in self._export_suffixes():
+            kind = 1 if name == "dual" else 0
+            if name not in ("dual", "ipopt_zL_in", "ipopt_zU_in"):
+                if any(fields):
+                    raise Changed(f"the export suffix {name!r}, which the persistent driver does not take")
+                continue
+            if fields[kind]:
+                values = np.full(m, math.nan) if kind else np.zeros(n)
+                values[list(fields[kind])] = list(fields[kind].values())
+                starts[name] = values
+        return x0, (xl, xu, gl, gu), tuple(starts.get(k) for k in ("dual", "ipopt_zL_in", "ipopt_zU_in"))
+
+    def close(self) -> None:
+        """End the live ipopt process, if any (the next solve starts a new one)."""
+        if self._server is not None:
+            self._server.close()
+            self._server, self._server_env = None, None
 
     # -- solving ------------------------------------------------------------------------------------------
     def solve(

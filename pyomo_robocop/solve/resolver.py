@@ -53,6 +53,7 @@ class Resolver:
         options: dict[str, Any] | None = None,
         *,
         executable: IpoptExecutable | None = None,
+        persistent: bool = True,
         **mpcc: Any,
     ):
         if not isinstance(transcription, Transcription):
@@ -67,6 +68,8 @@ class Resolver:
                 f"Resolver: {', '.join(sorted(mpcc))} are options of the δ loop, which runs only for problems "
                 "with complementarity pairs; this problem declares none"
             )
+        if self.pairs:
+            mpcc = {"persistent": persistent, **mpcc}
         mpcc_options(**mpcc)  # a bad δ-loop option fails here, not at the first solve
         self.options, self.mpcc = dict(options or {}), mpcc
         self.executable = executable or find_ipopt()
@@ -78,10 +81,15 @@ class Resolver:
             var.setlb(value)
             var.setub(value)
         declare_suffixes(tr.model)
-        self._cache = None if self.pairs else NlCache(tr.model, self.executable)
+        self._cache = None if self.pairs else NlCache(tr.model, self.executable, live=persistent)
         self.nl_writes: Counter[str] = Counter()
         self.solves = 0
         self.last: Result | None = None
+
+    def close(self) -> None:
+        """End the live ipopt process of the persistent route, if any (a later solve starts a new one)."""
+        if self._cache is not None:
+            self._cache.close()
 
     @property
     def model(self) -> Any:

@@ -1,0 +1,92 @@
+"""The persistent route of the one ipopt runner: a cached ``.nl`` solved by a live ipopt process.
+
+:func:`~pyomo_robocop.solve.ipopt.run_ipopt` asks its NL source whether it can solve without files
+(:meth:`~pyomo_robocop.solve.nl_cache.NlCache.solve_live`).  An :class:`~pyomo_robocop.solve.nl_cache.NlCache`
+whose file is current (only values changed since it was written) can, when the persistent driver was built
+beside the executable (:func:`~pyomo_robocop.solve.server.find_server`): it sends the values of its file — the
+numbers it would otherwise write into the ``x``, ``b``, ``r``, ``d`` and ``S`` segments — to an
+:class:`~pyomo_robocop.solve.server.IpoptServer` started on that file, and :func:`run_from_reply` turns the reply
+into the :class:`~pyomo_robocop.solve.ipopt.IpoptRun` the file route would have produced: the status from Ipopt's
+``EXIT`` line (:func:`~pyomo_robocop.solve.ipopt.parse_log`), the point and the import suffixes (``dual``,
+``ipopt_zL_out``, ``ipopt_zU_out``) loaded as Pyomo loads a ``.sol`` file — the same numbers, bit for bit, and
+the same rule for when a point is loaded at all (Pyomo's ``.sol`` reader loads none after Ipopt's failures and
+divergence).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pyomo.environ as pe
+from pyomo.core.base.suffix import active_import_suffix_generator
+
+from pyomo_robocop.solve.ipopt import IpoptRun, failure_message, note_evaluation_errors, parse_log
+from pyomo_robocop.solve.server import ServerReply
+
+# Ipopt's SolverReturn values after which the .sol file's solve_result_num lets Pyomo load the point:
+# SUCCESS, MAXITER_EXCEEDED, CPUTIME_EXCEEDED, STOP_AT_ACCEPTABLE_POINT, LOCAL_INFEASIBILITY, FEASIBLE_POINT_FOUND
+POINT_LOADED = frozenset({0, 1, 2, 4, 5, 7})
+
+
+def run_from_reply(
+    model: pe.Block,
+    reply: ServerReply,
+    variables: list,
+    rows: list,
+    executable: str,
+    time_limit: float | None,
+    evaluate_objective: bool,
+) -> IpoptRun:
+    """The :class:`IpoptRun` of one live solve; the point and suffixes are loaded into ``model``."""
+    timing = {"process": reply.seconds}
+    log = reply.log
+    if reply.timed_out:
+        message = failure_message(f"ipopt killed after time_limit = {time_limit} s of wall-clock time", log)
+        return IpoptRun("time_limit", message, None, None, timing, log, executable)
+    if reply.died:
+        message = failure_message(f"ipopt run failed: the persistent driver ended ({reply.died})", log)
+        return IpoptRun("error", message, None, None, timing, log, executable)
+    status, message, iterations, parsed = parse_log(log)
+    timing.update(parsed)
+    run = IpoptRun(status, message, iterations, None, timing, log, executable)
+    if status == "error":
+        return run
+    if reply.solver_return < 0 or reply.x is None:
+        if status in ("optimal", "acceptable"):
+            run.status = "error"
+        run.message = f"Ipopt printed 'EXIT: {message}' but returned no point"
+        return run
+    if reply.solver_return in POINT_LOADED:
+        load_point(model, reply, variables, rows)
+        run.point_loaded = True
+    note_evaluation_errors(run, model, evaluate_objective)
+    return run
+
+
+def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list) -> None:
+    """Values and import suffixes as ``model.solutions.load_from`` loads them from the ``.sol`` file: every
+    active import suffix of ``model`` is cleared, then ``dual`` gets every row's dual and ``ipopt_zL_out`` /
+    ``ipopt_zU_out`` the nonzero bound multipliers (ASL writes a suffix's nonzero entries only)."""
+    for var, value in zip(variables, reply.x.tolist()):
+        var.set_value(value, skip_validation=True)
+    suffixes = dict(active_import_suffix_generator(model))
+    for suffix in suffixes.values():
+        suffix.clear_all_values()
+    if "dual" in suffixes:
+        suffixes["dual"].update(zip(rows, reply.duals.tolist()))
+    for name, values in (("ipopt_zL_out", reply.zl), ("ipopt_zU_out", reply.zu)):
+        if name in suffixes:
+            nonzero = np.flatnonzero(values)
+            suffixes[name].update((variables[i], float(values[i])) for i in nonzero.tolist())
+
+
+def as_bound(value: Any, infinite: float) -> float:
+    """A bound as the driver takes it: ±inf for none."""
+    return infinite if value is None else float(value)
+
+
+def no_value(value: Any) -> float:
+    """A start value as the driver takes it: NaN for none."""
+    return math.nan if value is None else float(value)

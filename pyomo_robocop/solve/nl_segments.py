@@ -1,0 +1,93 @@
+"""The value segments of a text ``.nl`` file, line by line as Pyomo's NL writer formats them.
+
+Helpers of :class:`~pyomo_robocop.solve.nl_cache.NlCache` ("Writing .nl files", D. M. Gay): the ``r`` and ``b``
+lines of a row's or variable's bounds and back, and the rows whose constant follows the relaxation parameter δ.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pyomo.environ as pe
+from pyomo.core.expr import SumExpression
+from pyomo.core.expr.numvalue import native_numeric_types
+
+
+class Changed(Exception):
+    """Something other than values changed since the cached write: write the whole file."""
+
+
+def bound_line(lb: Any, ub: Any, const: float | None = None) -> str:
+    """One ``r`` line for a row ``lb ≤ body + const ≤ ub`` (or, with ``const`` None, one ``b`` line for a
+    variable ``lb ≤ v ≤ ub``), as the writer emits it: type code, then the finite bounds."""
+    if const is not None:
+        lb = None if lb is None else lb - const
+        ub = None if ub is None else ub - const
+    if lb == ub:
+        return "3" if lb is None else f"4 {lb!s}"
+    if lb is None:
+        return f"1 {ub!s}"
+    if ub is None:
+        return f"2 {lb!s}"
+    return f"0 {lb!s} {ub!s}"
+
+
+def line_bounds(line: str) -> tuple[float, float]:
+    """(lower, upper) of one ``r`` line, ±inf for none (the inverse of :func:`bound_line`)."""
+    parts = line.split()
+    kind = parts[0]
+    if kind == "0":
+        return float(parts[1]), float(parts[2])
+    if kind == "1":
+        return -math.inf, float(parts[1])
+    if kind == "2":
+        return float(parts[1]), math.inf
+    if kind == "3":
+        return -math.inf, math.inf
+    if kind == "4":
+        return float(parts[1]), float(parts[1])
+    raise Changed(f"a row of bound type {kind} (a complementarity row)")
+
+
+def skip_lines(text: str, pos: int, n: int) -> int:
+    for _ in range(n):
+        pos = text.index("\n", pos) + 1
+    return pos
+
+
+class BoundRow:
+    """A row whose constant — and so its ``r`` line — follows δ.
+
+    The writer's constant of a sum is the running sum, in argument order, of its arguments' constants
+    (``AMPLRepn.append``).  The relaxation's products contribute none (``Relaxation.delta_in_bounds``), so
+    the constant is the sum of the constant arguments (``-δ``, ``-n·δ``), evaluated without walking the
+    products; a row whose body is not a sum is walked by the writer's visitor at every write.  The cached
+    write's re-rendering checks the result against the writer's own lines.
+    """
+
+    def __init__(self, index: int, con: Any):
+        self.index, self.con = index, con
+        lb, body, ub = con.to_bounded_expression()
+        constant = all(b is None or b.__class__ in native_numeric_types for b in (lb, ub))
+        self.bounds = con.to_bounded_expression(True)[::2] if constant else None
+        self.terms = None
+        if isinstance(body, SumExpression):
+            self.terms = [
+                a for a in body.args if a.__class__ in native_numeric_types or not a.is_potentially_variable()
+            ]
+
+    def line(self, visitor: Any) -> str:
+        """The row's ``r`` line at the current values."""
+        if self.terms is None:
+            lb, body, ub = self.con.to_bounded_expression(True)
+            return bound_line(lb, ub, visitor.walk_expression((body, self.con, 0, 1)).const)
+        bounds = self.bounds or self.con.to_bounded_expression(True)[::2]
+        return bound_line(*bounds, sum_values(self.terms))
+
+
+def sum_values(terms: list) -> float:
+    total = 0  # the writer's AMPLRepn starts its constant at 0 and adds in argument order
+    for term in terms:
+        total += term if term.__class__ in native_numeric_types else pe.value(term)
+    return total

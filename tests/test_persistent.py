@@ -1,0 +1,224 @@
+"""Issue 18 part 1: the persistent driver (robocop-ipopt-server) — one live ipopt process per model structure.
+
+The persistent route must run *the same solves* as the file route: the driver receives exactly the numbers the
+``.nl`` file's value segments would hold and returns exactly the ``.sol`` file's, so per step the statuses and
+iteration counts are equal and the objectives equal to 1e-10 relative (they come out identical).  Around that:
+the process dies and comes back, a time limit kills it, threads never share a request, a change of structure
+starts a new process on a new file, and an executable without the driver keeps using files.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import stat
+import threading
+
+import numpy as np
+import pyomo.environ as pe
+import pytest
+
+from pyomo_robocop.solve.executable import IpoptExecutable
+from pyomo_robocop.solve.ipopt import run_ipopt
+from pyomo_robocop.solve.mpcc import solve_mpcc
+from pyomo_robocop.solve.nl_cache import NlCache
+from pyomo_robocop.solve.server import SERVER_NAME, find_server
+from pyomo_robocop.solve.warm_start import carry_multipliers, declare_suffixes
+from pyomo_robocop.testing.mpcc_problems import PROBLEMS
+from pyomo_robocop.testing.ocps import pendulum_ocp
+from pyomo_robocop.transform.complementarity import get_relaxation
+
+TRACE_KEYS = ["kind", "delta", "status", "iterations"]
+
+
+@pytest.fixture(scope="module")
+def server(ipopt):
+    path = find_server(ipopt)
+    if path is None:
+        pytest.skip(f"no {SERVER_NAME} beside {ipopt.path} (an ipopt not built by make): the package uses files")
+    return path
+
+
+def _loaded(run, m) -> tuple:
+    suffixes = {
+        name: {c.name: v for c, v in m.component(name).items()}
+        for name in ("dual", "ipopt_zL_out", "ipopt_zU_out")
+    }
+    return (
+        (run.status, run.iterations, run.objective),
+        [v.value for v in m.component_data_objects(pe.Var)],
+        suffixes,
+    )
+
+
+def _relaxed(name: str) -> pe.ConcreteModel:
+    m = PROBLEMS[name].build()
+    pe.TransformationFactory("robocop.complementarity").apply_to(m, relaxation="scholtes")
+    declare_suffixes(m)
+    return m
+
+
+def test_a_live_solve_loads_what_the_sol_file_holds(server, ipopt):
+    """Point, duals and bound multipliers bit for bit those of the file route, warm starts included."""
+    a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
+    for m in (a, b):
+        m.y[1].setub(10.0)  # so that ipopt_zU_out is not empty
+    cache = NlCache(a, ipopt, get_relaxation(a))
+    for delta in (1.0, 1e-3, 1e-6):  # later solves warm-started from the last, with multipliers
+        for m in (a, b):
+            get_relaxation(m).delta.set_value(delta)
+            carry_multipliers(m)
+        live = cache.solve({"tol": 1e-8, "warm_start_init_point": "yes"})
+        files = run_ipopt(b, {"tol": 1e-8, "warm_start_init_point": "yes"}, ipopt)
+        assert live.nl_write == ("full" if delta == 1.0 else "live"), cache.last_reason
+        assert _loaded(live, a) == _loaded(files, b)
+        assert live.log.count("EXIT:") == 1 and "Optimal Solution Found" in live.message
+    assert cache._server.starts == 1 and cache._server.replies == 3
+    cache.close()
+
+
+@pytest.mark.parametrize("name", ["qpec2_large", "bard3", "ralph2", "kth3"])
+def test_the_delta_loop_runs_the_same_solves_live(name, server, ipopt):
+    live = solve_mpcc(PROBLEMS[name].build(), executable=ipopt)
+    files = solve_mpcc(PROBLEMS[name].build(), executable=ipopt, persistent=False)
+    assert live.trace[TRACE_KEYS].equals(files.trace[TRACE_KEYS])
+    assert list(live.trace["objective"]) == list(files.trace["objective"])
+    relaxed = live.trace[live.trace["kind"] == "relaxed"]
+    assert list(relaxed["nl_write"]) == ["full"] + ["live"] * (len(relaxed) - 1)
+    assert set(files.trace[files.trace["kind"] == "relaxed"]["nl_write"][1:]) == {"cached"}
+
+
+def _pendulum_solver(**kw):
+    return pendulum_ocp(T=20, tf=2.0, theta0=0.0).solver(**kw)
+
+
+def test_resolves_are_live_and_equal_to_the_file_route(server):
+    live, files = _pendulum_solver(), _pendulum_solver(persistent=False)
+    for theta0 in (0.0, 0.3, -0.2):
+        for s in (live, files):
+            s.set_initial_state([theta0, 0.0])
+        a, b = live.solve(), files.solve()
+        assert (a.status, a.iterations) == (b.status, b.iterations) == ("optimal", a.iterations)
+        assert a.objective == b.objective
+        np.testing.assert_array_equal(a.states.to_numpy(), b.states.to_numpy())
+    assert live.nl_writes == {"full": 1, "live": 2} and files.nl_writes == {"full": 1, "cached": 2}
+    live.close()
+
+
+def test_a_dead_driver_is_started_again_from_its_file(server):
+    solver = _pendulum_solver()
+    first = solver.solve()
+    live = solver._cache._server
+    os.killpg(live._holder[0].proc.pid, signal.SIGKILL)  # killed between solves
+    live._holder[0].proc.wait()
+    solver.set_initial_state([0.2, 0.0])
+    res = solver.solve()
+    assert res.status == "optimal" and live.starts == 2 and first.status == "optimal"
+    assert res.info["nl_write"] == "live"  # the same file: nothing written again
+
+
+# Ipopt's second-order derivative test on 12 elements: a warm solve of ≈ 0.2 s here (≈ 0.1 s on a quiet machine)
+SLOW = {"derivative_test": "second-order"}
+
+
+def test_a_driver_killed_by_a_signal_mid_solve_is_an_error_then_recovers(server):
+    solver = pendulum_ocp(T=16, tf=2.0).solver()  # a warm solve with SLOW: ≈ 0.35 s here
+    assert solver.solve().status == "optimal"
+    live = solver._cache._server
+    pid = live._holder[0].proc.pid
+    timer = threading.Timer(0.06, lambda: os.kill(pid, signal.SIGSEGV))
+    timer.start()
+    solver.options = SLOW
+    crashed = solver.solve()
+    timer.join()
+    assert crashed.status == "error" and "killed by SIGSEGV" in crashed.message, crashed.message
+    solver.options = {}
+    again = solver.solve()
+    assert again.status == "optimal" and live.starts == 2 and again.info["nl_write"] == "live"
+
+
+def test_a_time_limit_kills_the_driver_and_the_next_solve_starts_it_again(server):
+    solver = pendulum_ocp(T=12, tf=2.0).solver(options={**SLOW, "max_cpu_time": 1e6})  # no own limit
+    solver.solve()
+    run = solver.solve(time_limit=0.02)
+    assert run.status == "time_limit" and "killed after time_limit = 0.02 s" in run.message, run.message
+    live = solver._cache._server
+    assert not live.alive
+    solver.options = {}
+    assert solver.solve().status == "optimal" and live.starts == 2
+
+
+def test_threads_never_share_a_request(server):
+    """One resolver per thread, and one resolver called from two threads at once: every answer is its own."""
+    solvers = [_pendulum_solver() for _ in range(2)]
+    shared = _pendulum_solver()
+    want = {t: pendulum_ocp(T=20, tf=2.0, theta0=t).solve().objective for t in (0.1, -0.1)}
+    out: dict = {}
+
+    def work(key, solver, theta0):
+        if solver is not shared:
+            solver.set_initial_state([theta0, 0.0])
+            out[key] = solver.solve().objective
+        else:
+            out[key] = solver.solve().objective  # the same values from two threads: the lock serialises
+
+    threads = [threading.Thread(target=work, args=(t, s, t)) for t, s in zip(want, solvers)]
+    threads += [threading.Thread(target=work, args=(f"shared{i}", shared, 0.0)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for t, value in want.items():
+        assert out[t] == pytest.approx(value, rel=1e-7)
+    assert out["shared0"] == pytest.approx(out["shared1"], rel=1e-7)
+
+
+def test_a_change_of_structure_gives_a_new_file_and_process(server, ipopt):
+    m = _relaxed("qpec2_large")
+    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache.solve({})
+    first = cache._server
+    next(v for v in m.component_data_objects(pe.Var) if not v.fixed).fix()
+    run = cache.solve({})
+    assert run.nl_write == "full" and "variables" in cache.last_reason
+    assert cache._server is not first and not first.alive
+    assert not os.path.exists(first.folder)  # the old process's folder is gone
+    cache.close()
+
+
+def _copy_without_server(ipopt, tmp_path) -> IpoptExecutable:
+    exe = tmp_path / "ipopt"
+    shutil.copy(os.path.realpath(ipopt.path), exe)
+    lib = os.path.join(os.path.dirname(os.path.realpath(ipopt.path)), "robocop_asl.so")
+    if os.path.exists(lib):
+        shutil.copy(lib, tmp_path / "robocop_asl.so")
+    return IpoptExecutable(str(exe), "test", ipopt.version, ipopt.banner)
+
+
+def test_an_executable_without_the_driver_uses_files(ipopt, tmp_path):
+    exe = _copy_without_server(ipopt, tmp_path)
+    m = _relaxed("qpec2_large")
+    cache = NlCache(m, exe, get_relaxation(m))
+    assert cache.solve({}).nl_write == "full"
+    assert cache.solve({}).nl_write == "cached" and cache._server is None
+
+
+def test_a_driver_that_cannot_run_falls_back_to_files(ipopt, tmp_path):
+    exe = _copy_without_server(ipopt, tmp_path)
+    broken = tmp_path / SERVER_NAME
+    broken.write_text("#!/bin/sh\necho 'cannot start' >&2\nexit 3\n")
+    broken.chmod(broken.stat().st_mode | stat.S_IEXEC)
+    m = _relaxed("qpec2_large")
+    cache = NlCache(m, exe, get_relaxation(m))
+    run = cache.solve({})
+    assert run.status == "optimal" and run.nl_write == "cached"  # the file route (the file was written once)
+    assert not cache.live and cache.solve({}).nl_write == "cached"
+
+
+def test_keepfiles_takes_the_file_route(server, ipopt):
+    m = _relaxed("qpec2_large")
+    cache = NlCache(m, ipopt, get_relaxation(m))
+    run = cache.solve({}, keepfiles=True)
+    assert run.nl_write == "full" and os.path.exists(os.path.join(run.files, "model.sol"))
+    shutil.rmtree(run.files)
