@@ -40,8 +40,8 @@ user's row ``z >= delta``, say) the file is not cached: every solve then writes 
 
 from __future__ import annotations
 
-import math
 import logging
+import math
 import time
 from typing import Any
 
