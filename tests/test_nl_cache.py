@@ -1,5 +1,6 @@
 """The nl cache (pyomo_robocop.solve.nl_cache): the spliced ``.nl`` file is the writer's file, the δ loop
-runs the same Ipopt solves with and without it, and anything but a change of values falls back.
+runs the same Ipopt solves with and without it, and anything but a change of values falls back.  (Its file route:
+``live=False`` / ``persistent=False``; the persistent driver on the same cache: tests/test_persistent.py.)
 
 "Same run" is asserted strictly: the cached file equals SolverFactory's file byte for byte, so per step
 Ipopt's iteration counts and statuses must be equal and the objectives equal to 1e-10 relative (they come
@@ -57,7 +58,7 @@ def change_values(m: pe.Block, delta: float) -> None:
 @pytest.mark.parametrize("name", sorted(PROBLEMS))
 def test_cached_file_is_the_writers_file(name, relaxation, tmp_path, ipopt):
     m = relaxed(name, relaxation)
-    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache = NlCache(m, ipopt, get_relaxation(m), live=False)
     cache.write(str(tmp_path / "first.nl"))
     assert cache.last_write == "full"
     for delta in (1e-3, 1e-9):
@@ -89,7 +90,7 @@ def assert_same_run(cached, full):
     ],
 )
 def test_cached_loop_runs_the_same_solves(name, relaxation, ipopt):
-    cached = solve_mpcc(PROBLEMS[name].build(), relaxation, executable=ipopt)
+    cached = solve_mpcc(PROBLEMS[name].build(), relaxation, executable=ipopt, persistent=False)
     full = solve_mpcc(PROBLEMS[name].build(), relaxation, executable=ipopt, nl_cache=False)
     assert_same_run(cached, full)
     relaxed_steps = cached.trace[cached.trace["kind"] == "relaxed"]
@@ -106,7 +107,7 @@ def pushing_slipping(example_script):
 
 
 def test_pushing_slipping_default_loop_runs_the_same_solves(ipopt, pushing_slipping):
-    cached = pushing_slipping.solve_default(executable=ipopt).info["mpcc"]
+    cached = pushing_slipping.solve_default(executable=ipopt, persistent=False).info["mpcc"]
     full = pushing_slipping.solve_default(executable=ipopt, nl_cache=False).info["mpcc"]
     assert_same_run(cached, full)
     assert (cached.trace["nl_write"] == "cached").sum() >= 5
@@ -132,7 +133,7 @@ def test_cache_loads_the_point_and_multipliers_as_solverfactory(ipopt):
     a, b = relaxed("qpec2_large"), relaxed("qpec2_large")
     for m in (a, b):
         m.y[1].setub(10.0)  # so that ipopt_zU_out is not empty
-    cache = NlCache(a, ipopt, get_relaxation(a))
+    cache = NlCache(a, ipopt, get_relaxation(a), live=False)
     for delta in (1.0, 1e-3):  # the second solve is spliced and warm-started from the first
         for m in (a, b):
             get_relaxation(m).delta.set_value(delta)
@@ -147,14 +148,14 @@ def test_cache_loads_the_point_and_multipliers_as_solverfactory(ipopt):
 def test_delta_in_a_body_falls_back(relaxation, tmp_path, ipopt):
     m = relaxed("bard3", relaxation)
     assert not get_relaxation(m).delta_in_bounds
-    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache = NlCache(m, ipopt, get_relaxation(m), live=False)
     cache.write(str(tmp_path / "first.nl"))
     change_values(m, 1e-3)
     cache.write(str(tmp_path / "second.nl"))
     assert cache.last_write == "full" and "mutable Param values" in cache.last_reason
     assert (tmp_path / "second.nl").read_text() == solverfactory_text(m, tmp_path)
     # the loop does not use the cache for these relaxations, and gives the full-rewrite run
-    cached = solve_mpcc(PROBLEMS["bard3"].build(), relaxation, executable=ipopt)
+    cached = solve_mpcc(PROBLEMS["bard3"].build(), relaxation, executable=ipopt, persistent=False)
     full = solve_mpcc(PROBLEMS["bard3"].build(), relaxation, executable=ipopt, nl_cache=False)
     assert_same_run(cached, full)
     assert set(cached.trace["nl_write"]) == {"solverfactory"}
@@ -184,7 +185,7 @@ def _add_row(m):
 )
 def test_a_change_of_structure_falls_back(change, reason, ipopt):
     m, twin = relaxed("bard3"), relaxed("bard3")
-    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache = NlCache(m, ipopt, get_relaxation(m), live=False)
     assert cache.solve().nl_write == "full"
     run_ipopt(twin, {}, ipopt)
     assert cache.solve().nl_write == "cached"
@@ -205,7 +206,7 @@ def test_a_changed_mutable_param_falls_back(tmp_path, ipopt):
     m.weight = pe.Param(mutable=True, initialize=1.0)
     obj = next(m.component_data_objects(pe.Objective, active=True))
     obj.set_value(obj.expr * m.weight)
-    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache = NlCache(m, ipopt, get_relaxation(m), live=False)
     cache.write(str(tmp_path / "first.nl"))
     m.weight.set_value(2.0)
     cache.write(str(tmp_path / "second.nl"))
@@ -223,26 +224,26 @@ def _script(tmp_path, body: str) -> IpoptExecutable:
 def test_a_missing_executable_is_an_error_with_a_message(tmp_path):
     m = relaxed("bard3")
     exe = IpoptExecutable(str(tmp_path / "no-such-ipopt"), "test", (3, 14, 0), "none")
-    run = NlCache(m, exe, get_relaxation(m)).solve()
+    run = NlCache(m, exe, get_relaxation(m), live=False).solve()
     assert run.status == "error" and "ipopt run failed" in run.message and "no-such-ipopt" in run.message
     assert run.objective is None
 
 
 def test_a_crashing_executable_is_an_error_with_its_output(tmp_path):
     m = relaxed("bard3")
-    run = NlCache(m, _script(tmp_path, "echo 'MUMPS: out of memory'; exit 3"), get_relaxation(m)).solve()
+    run = NlCache(m, _script(tmp_path, "echo 'MUMPS: out of memory'; exit 3"), get_relaxation(m), live=False).solve()
     assert run.status == "error" and "exited with code 3" in run.message and "out of memory" in run.message
 
 
 def test_an_executable_without_exit_line_is_an_error(tmp_path):
     m = relaxed("bard3")
-    run = NlCache(m, _script(tmp_path, "echo 'hello'"), get_relaxation(m)).solve()
+    run = NlCache(m, _script(tmp_path, "echo 'hello'"), get_relaxation(m), live=False).solve()
     assert run.status == "error" and "without an EXIT line" in run.message and run.objective is None
 
 
 def test_a_failing_ipopt_run_is_reported_as_solverfactory_does(ipopt):
     m, twin = relaxed("qpec2_large"), relaxed("qpec2_large")
-    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache = NlCache(m, ipopt, get_relaxation(m), live=False)
     for _ in range(2):  # full write, then cached
         run, want = cache.solve({"max_iter": 2}), run_ipopt(twin, {"max_iter": 2}, ipopt)
         assert run.status == want.status == "max_iterations"
@@ -264,14 +265,14 @@ def test_delta_in_a_users_own_row_is_never_frozen(ipopt):
         return m
 
     cached_model, full_model = build(), build()
-    cached = solve_mpcc(cached_model, "scholtes", executable=ipopt, polish=False)
+    cached = solve_mpcc(cached_model, "scholtes", executable=ipopt, polish=False, persistent=False)
     full = solve_mpcc(full_model, "scholtes", executable=ipopt, nl_cache=False, polish=False)
     assert_same_run(cached, full)
     assert cached_model.z.value == pytest.approx(full_model.z.value, rel=1e-10)
     # z follows δ down to its last value (within Ipopt's tol; a frozen δ would leave z at the first δ = 1)
     assert cached.delta * (1 - 1e-6) <= cached_model.z.value <= 1.2 * cached.delta
     assert "cached" not in set(cached.trace["nl_write"])
-    cache = NlCache(cached_model, ipopt, get_relaxation(cached_model))
+    cache = NlCache(cached_model, ipopt, get_relaxation(cached_model), live=False)
     cache.write_nl("/dev/null")
     assert "z_row uses the relaxation's delta" in cache.last_reason
 

@@ -6,9 +6,14 @@ import pyomo.environ as pe
 import pytest
 
 import pyomo_robocop as prc
+from pyomo_robocop.solve.executable import find_ipopt
+from pyomo_robocop.solve.server import find_server
 from pyomo_robocop.testing.ocps import double_integrator, pendulum_ocp, vbp_ocp
 from pyomo_robocop.testing.smooth import InvertedPendulum
 
+# how a re-solve reaches Ipopt: values sent to the live process of the persistent driver (where make built it),
+# else the .nl rewritten in its value segments; either way the structure is written once
+LATER = "live" if find_server(find_ipopt()) else "cached"
 REL = 1e-7  # both converge to Ipopt's tol = 1e-6 from different starts; measured 4e-9 apart
 
 
@@ -35,7 +40,7 @@ def test_a_new_initial_state_gives_the_fresh_solve_on_the_same_model():
         assert res.states["theta"].iloc[0] == theta0
         assert res.iterations < first.iterations  # warm-started: measured 6–7 against 11
     assert solver.model is model and _structure(solver.model) == structure  # no component rebuilt
-    assert solver.nl_writes == {"full": 1, "cached": 3}  # the .nl structure written once
+    assert solver.nl_writes == {"full": 1, LATER: 3}  # the .nl structure written once
     assert solver.solves == 4 and solver.last is res
 
 
@@ -88,7 +93,7 @@ def test_a_class_problem_and_a_free_final_time():
     solver.set_initial_state({"x": 0.5})
     res = solver.solve()
     assert res.status == "optimal" and res.parameters["tf"] == pytest.approx(2 * np.sqrt(0.5), rel=1e-5)
-    assert solver.nl_writes == {"full": 1, "cached": 1}
+    assert solver.nl_writes == {"full": 1, LATER: 1}
 
 
 def test_a_problem_with_pairs_reruns_the_delta_loop():
