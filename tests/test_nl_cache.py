@@ -231,7 +231,9 @@ def test_a_missing_executable_is_an_error_with_a_message(tmp_path):
 
 def test_a_crashing_executable_is_an_error_with_its_output(tmp_path):
     m = relaxed("bard3")
-    run = NlCache(m, _script(tmp_path, "echo 'MUMPS: out of memory'; exit 3"), get_relaxation(m), live=False).solve()
+    run = NlCache(
+        m, _script(tmp_path, "echo 'MUMPS: out of memory'; exit 3"), get_relaxation(m), live=False
+    ).solve()
     assert run.status == "error" and "exited with code 3" in run.message and "out of memory" in run.message
 
 

@@ -59,11 +59,19 @@ def _relaxed(name: str) -> pe.ConcreteModel:
     return m
 
 
-def test_a_live_solve_loads_what_the_sol_file_holds(server, ipopt):
-    """Point, duals and bound multipliers bit for bit those of the file route, warm starts included."""
+@pytest.mark.parametrize("objective", ["minimise", "maximise", "none"])
+def test_a_live_solve_loads_what_the_sol_file_holds(server, ipopt, objective):
+    """Point, duals and bound multipliers bit for bit those of the file route, warm starts included — also
+    for a maximisation and a file without objective (AMPL's sign conventions then flip, on both routes)."""
     a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
     for m in (a, b):
         m.y[1].setub(10.0)  # so that ipopt_zU_out is not empty
+        for obj in m.component_data_objects(pe.Objective, active=True):
+            if objective == "maximise":
+                obj.sense = pe.maximize
+                obj.expr = -obj.expr
+            elif objective == "none":
+                obj.deactivate()
     cache = NlCache(a, ipopt, get_relaxation(a))
     for delta in (1.0, 1e-3, 1e-6):  # later solves warm-started from the last, with multipliers
         for m in (a, b):

@@ -72,8 +72,9 @@ class MpccResult:
     model's own objective, without penalty terms), ``relaxed_objective`` (what Ipopt minimised last),
     ``delta`` (last δ), ``residual`` (:class:`Residual`), ``iterations`` (Ipopt iterations, all solves),
     ``trace`` (one row per outer step; ``seconds`` the whole step, ``nl_write`` how its ``.nl`` file was made
-    — see :class:`~pyomo_robocop.solve.ipopt.IpoptRun` — and ``nl_write_seconds`` the time for it, NaN on
-    the SolverFactory route), ``certificate``, ``seconds`` (wall time), ``last_run``, ``delta_path`` (for
+    — see :class:`~pyomo_robocop.solve.ipopt.IpoptRun`: ``"live"`` when the persistent driver got only values —
+    ``nl_write_seconds`` the time for it, NaN on the SolverFactory route, ``ipopt_seconds`` Ipopt's own time as it
+    printed it), ``certificate``, ``seconds`` (wall time), ``last_run``, ``delta_path`` (for
     ``rule="barrier_in_run"``: each change of δ inside the run — Ipopt iteration, μ, δ), ``rule`` the rule
     that ran (its name, or "callable")."""
 

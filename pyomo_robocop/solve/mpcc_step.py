@@ -121,6 +121,10 @@ def record_step(state: LoopState, kind: str, run: IpoptRun, res: Residual, secon
             "seconds": seconds,
             "nl_write": run.nl_write,
             "nl_write_seconds": run.timing.get("nl_write", math.nan),
+            # Ipopt's own time as it prints it (3.11: CPU seconds in Ipopt + in function evaluations)
+            "ipopt_seconds": run.timing.get(
+                "ipopt_total", run.timing.get("ipopt_cpu", math.nan) + run.timing.get("function_evaluations", 0.0)
+            ),
         }
     )
     if state.config.tee and run.log:

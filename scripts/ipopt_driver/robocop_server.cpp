@@ -88,10 +88,12 @@ public:
    double objective = NAN;
    std::vector<double> x, duals, zl, zu;
 
+   // AmplTNLP's obj_sign_ (private there), computed as it computes it: -1 when objtype[0] is nonzero -- also
+   // for a file without objectives, whose objtype[0] ASL leaves nonzero (the .sol route's signs then follow)
    double sign()
    {
       ASL_pfgh* asl = AmplSolverObject();
-      return (n_obj > 0 && objtype[0] == 1) ? -1.0 : 1.0;
+      return objtype[0] != 0 ? -1.0 : 1.0;
    }
 
    virtual bool get_starting_point(Index n, bool init_x, Number* x0, bool init_z, Number* z_L, Number* z_U,
