@@ -125,9 +125,9 @@ def resolve_case(repeats: int) -> pd.DataFrame:
 def delta_loop_case(loops: int) -> pd.DataFrame:
     push = example("pushing_slipping")
     calls = {
-        "live": lambda: push.solve_default(),
+        "live": push.solve_default,
         "files": lambda: push.solve_default(persistent=False),
-        "reference": lambda: push.solve_reference(),
+        "reference": push.solve_reference,
     }
     rows = []
     for k in range(loops):
