@@ -155,9 +155,14 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
     declare_suffixes(model)
     variables = list(model.component_data_objects(pe.Var, descend_into=True))
     # where δ enters row bodies or the objective every step would be a full write anyway
-    cache = None
+    cache = own = None
     if config.nl_cache and record.delta_in_bounds and not in_run:
-        cache = NlCache(model, exe, record, live=config.persistent)
+        if isinstance(config.nl_cache, NlCache):  # the caller's, kept across calls (Resolver)
+            if config.nl_cache.model is not model:
+                raise ComplementarityError("solve_mpcc: nl_cache is an NlCache of another model")
+            cache = config.nl_cache
+        else:
+            cache = own = NlCache(model, exe, record, live=config.persistent)
     base = {**DEFAULT_IPOPT, **config.options}
     initial = save_point(model, variables, first_delta(config))
     state = LoopState(model, record, config, exe, base, variables, initial, cache, start)
@@ -169,8 +174,8 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
                 run_outer_loop(state)
             res = finish(state)
     finally:
-        if cache is not None:
-            cache.close()  # the loop's live ipopt process, if any
+        if own is not None:
+            own.close()  # the loop's live ipopt process, if any
     obj, relaxed = objective_values(model, record)
     rule = config.rule if isinstance(config.rule, str) else "callable"
     return MpccResult(

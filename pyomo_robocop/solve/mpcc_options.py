@@ -116,6 +116,14 @@ def _optional_callable(value: Any) -> Callable | None:
     return value
 
 
+def _nl_cache(value: Any) -> Any:
+    """True/False, or an :class:`~pyomo_robocop.solve.nl_cache.NlCache` of the model kept across calls (a
+    resolver's: its live ipopt process then serves every re-solve)."""
+    from pyomo_robocop.solve.nl_cache import NlCache
+
+    return value if isinstance(value, NlCache) else Bool(value)
+
+
 def _executable(value: Any) -> IpoptExecutable | None:
     if value is not None and not isinstance(value, IpoptExecutable):
         raise ValueError(f"{value!r} is not an IpoptExecutable (see pyomo_robocop.find_ipopt)")
@@ -164,7 +172,12 @@ def _declare_run(config: ConfigDict) -> None:
         "progress", ConfigValue(None, _optional_bool, f"per-step line: True, False, None after {PROGRESS_AFTER} s")
     )
     add("tee", ConfigValue(False, Bool, "log each Ipopt run's output (INFO, after the run)"))
-    add("nl_cache", ConfigValue(True, Bool, "write the .nl once, later only its values (δ in bounds only)"))
+    add(
+        "nl_cache",
+        ConfigValue(
+            True, _nl_cache, "write the .nl once, later only its values (δ in bounds only); or an NlCache to keep"
+        ),
+    )
     add(
         "persistent",
         ConfigValue(

@@ -36,6 +36,7 @@ from pyomo_robocop.solve.mpcc_options import mpcc_options
 from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.trajectory import solve
 from pyomo_robocop.solve.warm_start import WARM_RESOLVE, carry_multipliers, declare_suffixes
+from pyomo_robocop.transform.complementarity import get_relaxation
 
 
 class Resolver:
@@ -172,7 +173,12 @@ class Resolver:
                 raise ProblemError(
                     "Resolver.solve: time_limit bounds a solve without pairs; give max_time= (δ loop)"
                 )
-            result = solve_ocp_mpcc(tr, options=self.options, executable=self.executable, **self.mpcc)
+            if self._cache is None and self.mpcc.get("nl_cache", True) is not False and get_relaxation(tr.model):
+                # one file and one live process for every later re-solve's δ loop
+                record = get_relaxation(tr.model)
+                self._cache = NlCache(tr.model, self.executable, record, live=self.mpcc["persistent"])
+            mpcc = {**self.mpcc, "nl_cache": self._cache} if self._cache is not None else self.mpcc
+            result = solve_ocp_mpcc(tr, options=self.options, executable=self.executable, **mpcc)
             writes = result.info["trace"]["nl_write"] if len(result.info["trace"]) else []
             self.nl_writes.update(str(w) for w in writes)
         else:
