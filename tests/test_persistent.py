@@ -230,3 +230,30 @@ def test_keepfiles_takes_the_file_route(server, ipopt):
     run = cache.solve({}, keepfiles=True)
     assert run.nl_write == "full" and os.path.exists(os.path.join(run.files, "model.sol"))
     shutil.rmtree(run.files)
+
+
+def _solve_in_child(solver, queue):
+    solver.set_initial_state([0.2, 0.0])
+    res = solver.solve()
+    queue.put((res.status, res.objective, res.info["nl_write"], solver._cache._server.starts))
+
+
+def test_a_forked_copy_starts_its_own_process_and_leaves_the_parents_alone(server):
+    import multiprocessing
+
+    solver = _pendulum_solver()
+    solver.solve()
+    live = solver._cache._server
+    parent_pid = live._holder[0].proc.pid
+    ctx = multiprocessing.get_context("fork")
+    queue = ctx.Queue()
+    child = ctx.Process(target=_solve_in_child, args=(solver, queue))
+    child.start()
+    status, objective, route, starts = queue.get(timeout=120)
+    child.join(60)
+    assert child.exitcode == 0 and status == "optimal" and route == "live" and starts == 2
+    solver.set_initial_state([0.2, 0.0])
+    res = solver.solve()  # the parent's own process still serves it
+    assert res.info["nl_write"] == "live" and live._holder[0].proc.pid == parent_pid and live.starts == 1
+    assert res.objective == pytest.approx(objective, rel=1e-12)
+    solver.close()

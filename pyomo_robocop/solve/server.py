@@ -79,6 +79,7 @@ class _Process:
     def __init__(self, path: str, nl_path: str, folder: str, env: dict[str, str]):
         self.log_path = os.path.join(folder, "output.log")
         self.seen = 0
+        self.owner = os.getpid()  # a forked copy of this object must leave the parent's child alone
         cmd_r, self.cmd_w = os.pipe()
         self.res_r, res_w = os.pipe()
         try:
@@ -123,7 +124,10 @@ class _Process:
         self.proc.wait()
 
     def end(self) -> None:
-        """Ask the child to quit, kill it if it does not at once, close the pipes."""
+        """Ask the child to quit, kill it if it does not at once, close the pipes (in the process that
+        started it; a forked copy only forgets it)."""
+        if os.getpid() != self.owner:
+            return
         try:
             os.write(self.cmd_w, struct.pack("=II", _REQUEST, _QUIT))
             self.proc.wait(timeout=1.0)
@@ -137,11 +141,12 @@ class _Process:
                 pass
 
 
-def _shutdown(holder: list, folder: str) -> None:
+def _shutdown(holder: list, folder: str, owner: int) -> None:
     if holder and holder[0] is not None:
         holder[0].end()
         holder[0] = None
-    shutil.rmtree(folder, ignore_errors=True)
+    if os.getpid() == owner:  # a forked copy leaves the folder to the process that made it
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 class IpoptServer:
@@ -158,14 +163,16 @@ class IpoptServer:
         self.folder = tempfile.mkdtemp(prefix="robocop-ipopt-server-")
         self.nl_path = os.path.join(self.folder, "model.nl")
         self._holder: list = [None]
+        self._pid = os.getpid()
         self._lock = threading.Lock()
         self.starts = self.replies = 0
-        self._finalizer = weakref.finalize(self, _shutdown, self._holder, self.folder)
+        self._finalizer = weakref.finalize(self, _shutdown, self._holder, self.folder, os.getpid())
 
     @property
     def alive(self) -> bool:
+        """Whether this process's child runs (in a forked copy: never — it starts its own)."""
         proc = self._holder[0]
-        return proc is not None and proc.proc.poll() is None
+        return proc is not None and proc.owner == os.getpid() and proc.proc.poll() is None
 
     def close(self) -> None:
         """End the process and remove its folder."""
@@ -209,6 +216,16 @@ class IpoptServer:
     def _start(self) -> None:
         if self._holder[0] is not None:
             self._drop(self._holder[0])
+        if self._pid != os.getpid():  # a forked copy: its own folder (with the file, if still there) and child
+            self._pid = os.getpid()
+            old = self.nl_path
+            self.folder = tempfile.mkdtemp(prefix="robocop-ipopt-server-")
+            self.nl_path = os.path.join(self.folder, "model.nl")
+            if os.path.exists(old):
+                shutil.copyfile(old, self.nl_path)
+            self._finalizer.detach()
+            self._holder = [None]
+            self._finalizer = weakref.finalize(self, _shutdown, self._holder, self.folder, self._pid)
         self._holder[0] = _Process(self.server, self.nl_path, self.folder, self.env)
         self.starts += 1
 
