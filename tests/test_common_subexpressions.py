@@ -119,7 +119,7 @@ def test_nl_cache_splices_a_model_with_shared_entries(ipopt):
         for v, value in zip(variables, start):
             v.value = value
 
-    cache = NlCache(tr.model, ipopt)
+    cache = NlCache(tr.model, ipopt, live=False)  # the file route (the live one: tests/test_persistent.py)
     first = cache.solve(opts)
     assert cache.last_write == "full" and first.status == "optimal"
     reset()
