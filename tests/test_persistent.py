@@ -257,3 +257,21 @@ def test_a_forked_copy_starts_its_own_process_and_leaves_the_parents_alone(serve
     assert res.info["nl_write"] == "live" and live._holder[0].proc.pid == parent_pid and live.starts == 1
     assert res.objective == pytest.approx(objective, rel=1e-12)
     solver.close()
+
+
+def test_a_model_with_shared_entries_is_solved_live(server, ipopt):
+    """Defined variables (the .nl's common subexpressions) stay in the file the driver keeps."""
+    import pyomo_robocop as prc
+    from pyomo_robocop.testing.smooth import Acrobot
+
+    opts = {"tol": 1e-8, "max_iter": 200}
+    runs = []
+    for live in (True, False):
+        tr = prc.transcribe(Acrobot(T=20, dt=0.25), scheme="radau", ncp=1, common_subexpressions=True)
+        cache = NlCache(tr.model, ipopt, live=live)
+        runs.append([cache.solve(opts) for _ in range(2)])  # the second from the first's point
+        cache.close()
+    (a1, a2), (b1, b2) = runs
+    assert (a1.nl_write, a2.nl_write, b2.nl_write) == ("full", "live", "cached")
+    for a, b in ((a1, b1), (a2, b2)):
+        assert (a.status, a.iterations, a.objective) == (b.status, b.iterations, b.objective)
