@@ -275,3 +275,15 @@ def test_a_model_with_shared_entries_is_solved_live(server, ipopt):
     assert (a1.nl_write, a2.nl_write, b2.nl_write) == ("full", "live", "cached")
     for a, b in ((a1, b1), (a2, b2)):
         assert (a.status, a.iterations, a.objective) == (b.status, b.iterations, b.objective)
+
+
+def test_the_multipliers_a_live_resolve_keeps_are_the_file_routes(server):
+    live, files = _pendulum_solver(), _pendulum_solver(persistent=False)
+    for theta0 in (0.0, 0.25):
+        for s in (live, files):
+            s.set_initial_state([theta0, 0.0])
+        a, b = live.solve().info["multipliers"], files.solve().info["multipliers"]
+        assert a.grid == b.grid
+        for x, y in ((a.dual, b.dual), (a.zL, b.zL), (a.zU, b.zU)):
+            np.testing.assert_array_equal(x, y)
+    live.close()

@@ -113,12 +113,15 @@ def _interpolant(frame: Any, column: str) -> Callable[[np.ndarray], np.ndarray]:
     return lambda t: np.interp(t, times[order], values[order])
 
 
-def grid_key(tr: Transcription) -> list:
+def grid_key(tr: Transcription, counts: tuple[int, int] | None = None) -> list:
     """What must agree for multipliers to carry over: layout, scheme, points, grid, sizes and the model's
-    numbers of variables and active rows."""
+    numbers of variables and active rows (``counts``, when the caller has counted them)."""
     m = tr.model
-    n_vars = sum(1 for _ in m.component_data_objects(pe.Var, descend_into=True))
-    n_rows = sum(1 for _ in m.component_data_objects(pe.Constraint, active=True, descend_into=True))
+    if counts is None:
+        n_vars = sum(1 for _ in m.component_data_objects(pe.Var, descend_into=True))
+        n_rows = sum(1 for _ in m.component_data_objects(pe.Constraint, active=True, descend_into=True))
+    else:
+        n_vars, n_rows = counts
     s = tr.sizes
     sizes = [s.n_d, s.n_a, s.n_u, s.n_p]
     return [tr.method, tr.scheme, tr.ncolloc, [float(t) for t in tr.data.times], sizes, n_vars, n_rows]

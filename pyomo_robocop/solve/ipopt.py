@@ -84,6 +84,8 @@ class IpoptRun:
     point_loaded: bool = False
     start: ComponentMap | None = field(default=None, repr=False)
     files: str = ""
+    # the live route's multipliers in the model's own order (pyomo_robocop.solve.live.ModelOrder), else None
+    multipliers: Any = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
@@ -91,7 +93,7 @@ class IpoptRun:
 
     def to_dict(self) -> dict:
         """The run as plain data (for ``Result.save``): the start point by variable name, no Pyomo objects."""
-        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "start"}
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("start", "multipliers")}
         data["start"] = None if self.start is None else {var.name: value for var, value in self.start.items()}
         return data
 

@@ -38,8 +38,10 @@ def run_from_reply(
     executable: str,
     time_limit: float | None,
     evaluate_objective: bool,
+    order: ModelOrder | None = None,
 ) -> IpoptRun:
-    """The :class:`IpoptRun` of one live solve; the point and suffixes are loaded into ``model``."""
+    """The :class:`IpoptRun` of one live solve; the point and suffixes are loaded into ``model``; with
+    ``order``, ``run.multipliers`` holds ((variables, rows), dual, zL, zU) in the model's order."""
     timing = {"process": reply.seconds}
     log = reply.log
     if reply.timed_out:
@@ -61,6 +63,8 @@ def run_from_reply(
     if reply.solver_return in POINT_LOADED:
         load_point(model, reply, variables, rows)
         run.point_loaded = True
+        if order is not None and "dual" in dict(active_import_suffix_generator(model)):
+            run.multipliers = (order.counts, *order.multipliers(reply))
     note_evaluation_errors(run, model, evaluate_objective)
     return run
 
@@ -80,6 +84,36 @@ def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list)
         if name in suffixes:
             nonzero = np.flatnonzero(values)
             suffixes[name].update((variables[i], float(values[i])) for i in nonzero.tolist())
+
+
+class ModelOrder:
+    """Positions of the model's variables and active rows (in ``component_data_objects`` order, as
+    :func:`~pyomo_robocop.solve.warm_start.read_multipliers` lists them) in the file's order; -1 where one is
+    not in the file.  Built once per live process (the structure is fixed while it lives)."""
+
+    def __init__(self, model_vars: list, model_rows: list, variables: list, rows: list):
+        at_var = {id(v): i for i, v in enumerate(variables)}
+        at_row = {id(c): i for i, c in enumerate(rows)}
+        self.var_pos = np.array([at_var.get(id(v), -1) for v in model_vars], dtype=np.int64)
+        self.row_pos = np.array([at_row.get(id(c), -1) for c in model_rows], dtype=np.int64)
+        self.counts = (len(model_vars), len(model_rows))
+
+    def multipliers(self, reply: ServerReply) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dual, zL, zU) as read_multipliers reads them back from the suffixes load_point filled: NaN for
+        what is not in the file, and for a bound multiplier of 0 (ASL writes only the nonzero ones)."""
+
+        def pick(values: np.ndarray, pos: np.ndarray, zero_is_none: bool) -> np.ndarray:
+            out = np.full(len(pos), math.nan)
+            inside = pos >= 0
+            picked = values[pos[inside]]
+            out[inside] = np.where(picked != 0, picked, math.nan) if zero_is_none else picked
+            return out
+
+        return (
+            pick(reply.duals, self.row_pos, False),
+            pick(reply.zl, self.var_pos, True),
+            pick(reply.zu, self.var_pos, True),
+        )
 
 
 def as_bound(value: Any, infinite: float) -> float:

@@ -55,7 +55,7 @@ from pyomo.repn.util import FileDeterminism_to_SortComponents
 from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, child_environment, run_ipopt
-from pyomo_robocop.solve.live import as_bound, no_value, run_from_reply
+from pyomo_robocop.solve.live import ModelOrder, as_bound, no_value, run_from_reply
 from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_bounds, skip_lines
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
 from pyomo_robocop.solve.options import options_file_text
@@ -88,6 +88,7 @@ class NlCache:
         self.model = model
         self.live = live
         self._server: IpoptServer | None = None
+        self._order: ModelOrder | None = None
         self._server_env: dict[str, str] | None = None
         self.executable = executable or find_ipopt()
         self._writer = NLWriter()
@@ -375,7 +376,7 @@ class NlCache:
             self.close()
             return None
         run = run_from_reply(
-            self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective
+            self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective, self._order
         )
         run.start, run.nl_write = begin, self.last_write
         run.timing["nl_write"] = prepared
@@ -408,6 +409,13 @@ class NlCache:
             live.close()
             raise
         live.n, live.m = len(self._cached["variables"]), len(self._cached["rows"])
+        m = self.model
+        self._order = ModelOrder(
+            list(m.component_data_objects(pe.Var, descend_into=True)),
+            list(m.component_data_objects(pe.Constraint, active=True, descend_into=True)),
+            self._cached["variables"],
+            self._cached["rows"],
+        )
         self._server, self._server_env = live, child
 
     def _value_arrays(self) -> tuple[np.ndarray, tuple, tuple]:

@@ -10,7 +10,7 @@ from pyomo_robocop.solve.executable import IpoptExecutable
 from pyomo_robocop.solve.initial_guess import grid_key
 from pyomo_robocop.solve.ipopt import run_ipopt
 from pyomo_robocop.solve.nl_source import NlSource
-from pyomo_robocop.solve.warm_start import has_suffixes, read_multipliers
+from pyomo_robocop.solve.warm_start import Multipliers, has_suffixes, read_multipliers
 from pyomo_robocop.transform.complementarity import get_relaxation, measure
 
 DEFAULT_OPTIONS = {"tol": 1e-6}  # the reference mains' setting (spec §3.4)
@@ -46,7 +46,13 @@ def solve(
     )
     timing = {**tr.timing, **run.timing}
     info = {"executable": run.executable, "scheme": tr.scheme, "ncolloc": tr.ncolloc, "nl_write": run.nl_write}
-    multipliers = read_multipliers(tr.model, grid_key(tr)) if run.point_loaded and has_suffixes(tr.model) else None
+    multipliers = None
+    if run.point_loaded and has_suffixes(tr.model):
+        if run.multipliers is not None:  # the live route read them from its reply, in the model's order
+            counts, dual, zl, zu = run.multipliers
+            multipliers = Multipliers(grid_key(tr, counts), dual, zl, zu)
+        else:
+            multipliers = read_multipliers(tr.model, grid_key(tr))
     if multipliers is not None:
         info["multipliers"] = multipliers
     if run.files:
