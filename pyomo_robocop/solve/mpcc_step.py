@@ -92,10 +92,14 @@ def run_step(
     return run_ipopt(model, options, exe, evaluate_objective=evaluate_objective, time_limit=time_limit, env=env)
 
 
-def objective_values(model: pe.Block, record: Relaxation) -> tuple[float | None, float | None]:
-    """(the model's own objective, what Ipopt minimised) at the current point; None where undefined."""
-    active = list(model.component_data_objects(pe.Objective, active=True, descend_into=True))
-    relaxed = float(pe.value(active[0], exception=False)) if active else None
+def objective_values(
+    model: pe.Block, record: Relaxation, relaxed: float | None = None
+) -> tuple[float | None, float | None]:
+    """(the model's own objective, what Ipopt minimised) at the current point; None where undefined.
+    ``relaxed``: the active objective's value there when the caller has it (a run's ``objective``)."""
+    if relaxed is None:
+        active = list(model.component_data_objects(pe.Objective, active=True, descend_into=True))
+        relaxed = float(pe.value(active[0], exception=False)) if active else None
     if record.original_objective is not None:
         return float(pe.value(record.block.original_objective, exception=False)), relaxed
     return relaxed, relaxed
@@ -105,7 +109,8 @@ def record_step(state: LoopState, kind: str, run: IpoptRun, res: Residual, secon
     """Count the run, add its trace row and log its progress line."""
     state.step += 1
     state.iterations += run.iterations or 0
-    obj, relaxed = objective_values(state.model, state.record)
+    # the run evaluated the active objective at its point already (when it loaded one)
+    obj, relaxed = objective_values(state.model, state.record, run.objective if run.point_loaded else None)
     delta = state.record.delta.value
     state.rows.append(
         {

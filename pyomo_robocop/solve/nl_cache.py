@@ -433,10 +433,9 @@ class NlCache:
         if c["bound_rows"]:
             visitor = self._visitor()
             for row in c["bound_rows"]:
-                line = row.line(visitor)
-                if line[0] != c["r_lines"][row.index][0]:
+                kind, gl[row.index], gu[row.index] = row.bounds_now(visitor)
+                if kind != c["r_lines"][row.index][0]:
                     raise Changed(f"the bound type of {row.con.name} changed")
-                gl[row.index], gu[row.index] = line_bounds(line)
         starts: dict[str, np.ndarray] = {}
         for name, _, fields in self._export_suffixes():
             kind = 1 if name == "dual" else 0

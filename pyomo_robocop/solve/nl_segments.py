@@ -10,7 +10,7 @@ import math
 from typing import Any
 
 import pyomo.environ as pe
-from pyomo.core.expr import SumExpression
+from pyomo.core.expr import MonomialTermExpression, NegationExpression, ProductExpression, SumExpression
 from pyomo.core.expr.numvalue import native_numeric_types
 
 
@@ -79,15 +79,43 @@ class BoundRow:
 
     def line(self, visitor: Any) -> str:
         """The row's ``r`` line at the current values."""
+        return bound_line(*self._parts(visitor))
+
+    def bounds_now(self, visitor: Any) -> tuple[str, float, float]:
+        """(the ``r`` line's type code, lower, upper) at the current values, as numbers (±inf for none) —
+        the numbers :meth:`line` writes, without the text."""
+        lb, ub, const = self._parts(visitor)
+        lb = None if lb is None else lb - const
+        ub = None if ub is None else ub - const
+        kind = ("3" if lb is None else "4") if lb == ub else "1" if lb is None else "2" if ub is None else "0"
+        return kind, -math.inf if lb is None else lb, math.inf if ub is None else ub
+
+    def _parts(self, visitor: Any) -> tuple[Any, Any, float]:
         if self.terms is None:
             lb, body, ub = self.con.to_bounded_expression(True)
-            return bound_line(lb, ub, visitor.walk_expression((body, self.con, 0, 1)).const)
-        bounds = self.bounds or self.con.to_bounded_expression(True)[::2]
-        return bound_line(*bounds, sum_values(self.terms))
+            return lb, ub, visitor.walk_expression((body, self.con, 0, 1)).const
+        lb, ub = self.bounds or self.con.to_bounded_expression(True)[::2]
+        return lb, ub, sum_values(self.terms)
 
 
 def sum_values(terms: list) -> float:
     total = 0  # the writer's AMPLRepn starts its constant at 0 and adds in argument order
     for term in terms:
-        total += term if term.__class__ in native_numeric_types else pe.value(term)
+        total += constant_value(term)
     return total
+
+
+def constant_value(term: Any) -> Any:
+    """The value of a constant term (numbers, mutable Params, and their negations and products), as Pyomo's
+    expression evaluation computes it (``-a``, ``a * b``) without its visitor; anything else by ``pe.value``."""
+    cls = term.__class__
+    if cls in native_numeric_types:
+        return term
+    if cls is NegationExpression:
+        return -constant_value(term.args[0])
+    if cls is ProductExpression or cls is MonomialTermExpression:
+        a, b = term.args
+        return constant_value(a) * constant_value(b)
+    if not term.is_expression_type():
+        return term.value
+    return pe.value(term)

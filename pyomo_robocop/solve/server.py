@@ -202,7 +202,10 @@ class IpoptServer:
                 except BrokenPipeError:  # it died before taking the request: a new one takes it
                     self._start()
                     proc = self._holder[0]
-                    _write_all(proc.cmd_w, request)
+                    try:
+                        _write_all(proc.cmd_w, request)
+                    except BrokenPipeError:  # and that one too: it cannot run
+                        return self._failed(proc)
                 reply = self._read_reply(proc, time_limit, begin)
             except BaseException:  # an interrupt mid-solve leaves the child in an unknown state
                 self._drop(proc)
