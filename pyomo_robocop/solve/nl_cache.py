@@ -431,7 +431,8 @@ class NlCache:
         xu = np.fromiter((as_bound(b[1], math.inf) for b in bounds), float, n)
         gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()
         if c["bound_rows"]:
-            visitor = self._visitor()
+            # the writer's visitor only for rows whose body is not a sum (BoundRow)
+            visitor = self._visitor() if any(row.terms is None for row in c["bound_rows"]) else None
             for row in c["bound_rows"]:
                 kind, gl[row.index], gu[row.index] = row.bounds_now(visitor)
                 if kind != c["r_lines"][row.index][0]:

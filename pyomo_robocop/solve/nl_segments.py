@@ -10,7 +10,7 @@ import math
 from typing import Any
 
 import pyomo.environ as pe
-from pyomo.core.expr import MonomialTermExpression, NegationExpression, ProductExpression, SumExpression
+from pyomo.core.expr import NegationExpression, ProductExpression, SumExpression
 from pyomo.core.expr.numvalue import native_numeric_types
 
 
@@ -111,9 +111,9 @@ def constant_value(term: Any) -> Any:
     cls = term.__class__
     if cls in native_numeric_types:
         return term
-    if cls is NegationExpression:
+    if isinstance(term, NegationExpression):  # also NPV_NegationExpression, what -δ is
         return -constant_value(term.args[0])
-    if cls is ProductExpression or cls is MonomialTermExpression:
+    if isinstance(term, ProductExpression):  # also MonomialTermExpression and NPV_ProductExpression
         a, b = term.args
         return constant_value(a) * constant_value(b)
     if not term.is_expression_type():
