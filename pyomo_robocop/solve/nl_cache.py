@@ -89,6 +89,7 @@ class NlCache:
         self.live = live
         self._server: IpoptServer | None = None
         self._order: ModelOrder | None = None
+        self._model_vars: list | None = None
         self._server_env: dict[str, str] | None = None
         self.executable = executable or find_ipopt()
         self._writer = NLWriter()
@@ -136,6 +137,7 @@ class NlCache:
         return nl
 
     def _full_write(self, path: str) -> NlFile:
+        self._model_vars = None  # walk the model's variables afresh for this write's fingerprint
         fingerprint = self._fingerprint()
         text, info = write_with_pyomo(self.model, self._writer, self._config, path)
         self._symbol_map = nl_symbol_map(self._writer, info)
@@ -308,15 +310,16 @@ class NlCache:
     def _fingerprint(self) -> dict[str, tuple]:
         """What must not change for the cached file to stay valid (module docstring), by part."""
         m = self.model
+        if self._model_vars is None:
+            # kept from the full write: a variable added since matters only through a row, objective or named
+            # expression that uses it, and those are walked afresh below
+            self._model_vars = list(m.component_data_objects(pe.Var, descend_into=True))
         blocks = tuple(id(b) for b in m.block_data_objects(active=True, descend_into=True))
         rows = tuple((id(c), id(c.expr)) for c in m.component_data_objects(pe.Constraint, active=True))
         objectives = tuple(
             (id(o), id(o.args[0]), o.sense) for o in m.component_data_objects(pe.Objective, active=True)
         )
-        variables = tuple(
-            (id(v), v.fixed, v.value if v.fixed else None, id(v.domain))
-            for v in m.component_data_objects(pe.Var, descend_into=True)
-        )
+        variables = tuple((id(v), v.fixed, v.value if v.fixed else None, id(v.domain)) for v in self._model_vars)
         params = tuple(
             (id(p), p.value)
             for comp in m.component_objects(pe.Param, descend_into=True)
