@@ -21,6 +21,7 @@ solution.  No new process, no new ``.nl``, no ``.sol`` per solve.  :class:`Ipopt
 
 from __future__ import annotations
 
+import functools
 import os
 import select
 import shutil
@@ -48,8 +49,13 @@ _REPLY_HEAD = struct.Struct("=IiiidQ")
 
 def find_server(exe: IpoptExecutable) -> str | None:
     """The persistent driver built with ``exe`` (beside it, as ``make`` installs it), or None."""
-    path = Path(exe.path).resolve().with_name(SERVER_NAME)
-    return str(path) if path.is_file() and os.access(path, os.X_OK) else None
+    return _server_beside(exe.path)
+
+
+@functools.lru_cache(maxsize=64)
+def _server_beside(path: str) -> str | None:
+    beside = Path(path).resolve().with_name(SERVER_NAME)
+    return str(beside) if beside.is_file() and os.access(beside, os.X_OK) else None
 
 
 @dataclass
