@@ -18,6 +18,7 @@ import threading
 import numpy as np
 import pyomo.environ as pe
 import pytest
+from test_nl_cache import loaded  # tests/ is on sys.path (pytest's rootdir-relative import)
 
 from pyomo_robocop.solve.executable import IpoptExecutable
 from pyomo_robocop.solve.ipopt import run_ipopt
@@ -38,18 +39,6 @@ def server(ipopt):
     if path is None:
         pytest.skip(f"no {SERVER_NAME} beside {ipopt.path} (an ipopt not built by make): the package uses files")
     return path
-
-
-def _loaded(run, m) -> tuple:
-    suffixes = {
-        name: {c.name: v for c, v in m.component(name).items()}
-        for name in ("dual", "ipopt_zL_out", "ipopt_zU_out")
-    }
-    return (
-        (run.status, run.iterations, run.objective),
-        [v.value for v in m.component_data_objects(pe.Var)],
-        suffixes,
-    )
 
 
 def _relaxed(name: str) -> pe.ConcreteModel:
@@ -80,7 +69,7 @@ def test_a_live_solve_loads_what_the_sol_file_holds(server, ipopt, objective):
         live = cache.solve({"tol": 1e-8, "warm_start_init_point": "yes"})
         files = run_ipopt(b, {"tol": 1e-8, "warm_start_init_point": "yes"}, ipopt)
         assert live.nl_write == ("full" if delta == 1.0 else "live"), cache.last_reason
-        assert _loaded(live, a) == _loaded(files, b)
+        assert loaded(live, a) == loaded(files, b)
         assert live.log.count("EXIT:") == 1 and "Optimal Solution Found" in live.message
     assert cache._server.starts == 1 and cache._server.replies == 3
     cache.close()
