@@ -72,8 +72,9 @@ class MpccResult:
     model's own objective, without penalty terms), ``relaxed_objective`` (what Ipopt minimised last),
     ``delta`` (last δ), ``residual`` (:class:`Residual`), ``iterations`` (Ipopt iterations, all solves),
     ``trace`` (one row per outer step; ``seconds`` the whole step, ``nl_write`` how its ``.nl`` file was made
-    — see :class:`~pyomo_robocop.solve.ipopt.IpoptRun` — and ``nl_write_seconds`` the time for it, NaN on
-    the SolverFactory route), ``certificate``, ``seconds`` (wall time), ``last_run``, ``delta_path`` (for
+    — see :class:`~pyomo_robocop.solve.ipopt.IpoptRun`: ``"live"`` when the persistent driver got only values —
+    ``nl_write_seconds`` the time for it, NaN on the SolverFactory route, ``ipopt_seconds`` Ipopt's own time as it
+    printed it), ``certificate``, ``seconds`` (wall time), ``last_run``, ``delta_path`` (for
     ``rule="barrier_in_run"``: each change of δ inside the run — Ipopt iteration, μ, δ), ``rule`` the rule
     that ran (its name, or "callable")."""
 
@@ -154,16 +155,27 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
     declare_suffixes(model)
     variables = list(model.component_data_objects(pe.Var, descend_into=True))
     # where δ enters row bodies or the objective every step would be a full write anyway
-    cache = NlCache(model, exe, record) if config.nl_cache and record.delta_in_bounds and not in_run else None
+    cache = own = None
+    if config.nl_cache and record.delta_in_bounds and not in_run:
+        if isinstance(config.nl_cache, NlCache):  # the caller's, kept across calls (Resolver)
+            if config.nl_cache.model is not model:
+                raise ComplementarityError("solve_mpcc: nl_cache is an NlCache of another model")
+            cache = config.nl_cache
+        else:
+            cache = own = NlCache(model, exe, record, live=config.persistent)
     base = {**DEFAULT_IPOPT, **config.options}
     initial = save_point(model, variables, first_delta(config))
     state = LoopState(model, record, config, exe, base, variables, initial, cache, start)
-    with progress_display(config.progress):
-        if in_run:
-            run_in_one(state, library)
-        else:
-            run_outer_loop(state)
-        res = finish(state)
+    try:
+        with progress_display(config.progress):
+            if in_run:
+                run_in_one(state, library)
+            else:
+                run_outer_loop(state)
+            res = finish(state)
+    finally:
+        if own is not None:
+            own.close()  # the loop's live ipopt process, if any
     obj, relaxed = objective_values(model, record)
     rule = config.rule if isinstance(config.rule, str) else "callable"
     return MpccResult(

@@ -36,6 +36,7 @@ from pyomo_robocop.solve.mpcc_options import mpcc_options
 from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.trajectory import solve
 from pyomo_robocop.solve.warm_start import WARM_RESOLVE, carry_multipliers, declare_suffixes
+from pyomo_robocop.transform.complementarity import get_relaxation
 
 
 class Resolver:
@@ -53,6 +54,7 @@ class Resolver:
         options: dict[str, Any] | None = None,
         *,
         executable: IpoptExecutable | None = None,
+        persistent: bool = True,
         **mpcc: Any,
     ):
         if not isinstance(transcription, Transcription):
@@ -67,6 +69,8 @@ class Resolver:
                 f"Resolver: {', '.join(sorted(mpcc))} are options of the δ loop, which runs only for problems "
                 "with complementarity pairs; this problem declares none"
             )
+        if self.pairs:
+            mpcc = {"persistent": persistent, **mpcc}
         mpcc_options(**mpcc)  # a bad δ-loop option fails here, not at the first solve
         self.options, self.mpcc = dict(options or {}), mpcc
         self.executable = executable or find_ipopt()
@@ -78,10 +82,15 @@ class Resolver:
             var.setlb(value)
             var.setub(value)
         declare_suffixes(tr.model)
-        self._cache = None if self.pairs else NlCache(tr.model, self.executable)
+        self._cache = None if self.pairs else NlCache(tr.model, self.executable, live=persistent)
         self.nl_writes: Counter[str] = Counter()
         self.solves = 0
         self.last: Result | None = None
+
+    def close(self) -> None:
+        """End the live ipopt process of the persistent route, if any (a later solve starts a new one)."""
+        if self._cache is not None:
+            self._cache.close()
 
     @property
     def model(self) -> Any:
@@ -164,7 +173,12 @@ class Resolver:
                 raise ProblemError(
                     "Resolver.solve: time_limit bounds a solve without pairs; give max_time= (δ loop)"
                 )
-            result = solve_ocp_mpcc(tr, options=self.options, executable=self.executable, **self.mpcc)
+            if self._cache is None and self.mpcc.get("nl_cache", True) is not False and get_relaxation(tr.model):
+                # one file and one live process for every later re-solve's δ loop
+                record = get_relaxation(tr.model)
+                self._cache = NlCache(tr.model, self.executable, record, live=self.mpcc["persistent"])
+            mpcc = {**self.mpcc, "nl_cache": self._cache} if self._cache is not None else self.mpcc
+            result = solve_ocp_mpcc(tr, options=self.options, executable=self.executable, **mpcc)
             writes = result.info["trace"]["nl_write"] if len(result.info["trace"]) else []
             self.nl_writes.update(str(w) for w in writes)
         else:
