@@ -43,8 +43,11 @@ def add_filippov(
             raise ProblemError(f"{name}: {state!r} is not a declared state without a derivative yet")
         if len(rhs) != n_modes or not all(callable(f) for f in rhs):
             raise ProblemError(f"{name}: dynamics[{state!r}] must be {n_modes} functions of v, one per mode")
-    theta = [ocp.algebraic(f"{name}_theta{i}", lb=0.0, ub=1.0, init=1.0 / n_modes) for i in range(n_modes)]
-    lam = [ocp.algebraic(f"{name}_lambda{i}", lb=0.0) for i in range(n_modes)]
+    # θ = λ = 0 at the start: the guess does not say which mode is active (a biactive pair), so the δ loop's
+    # automatic δ0 starts loose (1); from θ = 1/n, λ = 0 it would start at 1e-4 and, on the friction cart-pole,
+    # never leave the start point where static friction holds the cart (J = 6471.76 against 1259.95)
+    theta = [ocp.algebraic(f"{name}_theta{i}", lb=0.0, ub=1.0, init=0.0) for i in range(n_modes)]
+    lam = [ocp.algebraic(f"{name}_lambda{i}", lb=0.0, init=0.0) for i in range(n_modes)]
     mu = ocp.algebraic(f"{name}_mu")
 
     def indicator(v: Any, i: int) -> Any:
