@@ -40,6 +40,7 @@ from pyomo_robocop.model.collocation import (
     quadrature_weights,
 )
 from pyomo_robocop.model.common import share_calls
+from pyomo_robocop.model.grid import set_element_grid
 from pyomo_robocop.model.symbolic import Sym, call_constraint, unwrap, wrap_array
 from pyomo_robocop.problem import ProblemData, ProblemError, Sizes, has_hook
 
@@ -196,6 +197,7 @@ def _assemble(
     build = _build_direct if method == "direct" else _build_pyomo_dae
     points, discretise_seconds = build(m, data, scheme, ncolloc)
     tr = Transcription(m, problem, data, scheme, ncolloc, method, points, weights)
+    set_element_grid(m.ocp, scheme, ncolloc, data.times)
     if method == "direct":
         _set_direct_bounds_and_guess(tr)
     else:

@@ -14,12 +14,17 @@ from pyomo_robocop.transform.complementarity import (
     measure,
 )
 from pyomo_robocop.transform.dae_pairs import discretize
+from pyomo_robocop.transform.fesd import Fesd, FesdError, FiniteElementsWithSwitchDetection, get_fesd
 from pyomo_robocop.transform.mode_sequence import ModeSequence, ModeSequenceTransformation, get_mode_sequence
 
 __all__ = [
     "CollisionError",
     "RELAXATIONS",
     "discretize",
+    "Fesd",
+    "FesdError",
+    "FiniteElementsWithSwitchDetection",
+    "get_fesd",
     "add_collision_blocks",
     "add_user_objects",
     "get_collision",

@@ -1,0 +1,278 @@
+"""Finite elements with switch detection (FESD, Nurkanović et al. 2022): ``robocop.fesd``.
+
+Use it like Pyomo's own transformations, on a *discretised* model with complementarity pairs at its points —
+a transcription of the package (``prc.transcribe``, ``OCP.transcribe``; either layout) or a pyomo.dae model
+discretised by :func:`pyomo_robocop.discretize`::
+
+    tr = ocp.transcribe("radau", ncp=2)
+    TransformationFactory("robocop.fesd").apply_to(tr.model, gamma=0.9, elements_per_group=2)
+    res = prc.solve_ocp_mpcc(tr)             # the δ loop relaxes the new pairs with the others
+    fesd = get_fesd(tr.model)                # element lengths, boundaries, results in FESD time
+
+On a fixed grid a switch of the active set falls inside an element, where one polynomial cannot follow the
+kink: the error is O(h) whatever the order.  FESD makes the grid part of the solution:
+
+1. **Element lengths** ``h_e`` are variables, ``(1 − γ) ĥ_e ≤ h_e ≤ (1 + γ) ĥ_e`` around the nominal ĥ_e
+   (0 < γ < 1), and their sum is fixed — over the horizon, or over each group of ``elements_per_group``
+   consecutive elements (the control intervals of held controls, so the control grid stays where it was).
+   With a free final time the model is in scaled time τ and the sum is the scaled horizon: t_f stays free.
+   Each element is stretched by s_e = h_e/ĥ_e: every derivative in the model's rows (not in the
+   discretisation's own rows, which define it on the nominal grid) becomes (ĥ_e/h_e)·dx/dt̂, and every term of
+   the running cost (the transcription's ``running_cost``; a pyomo.dae ``Integral`` over time) is scaled by
+   s_e.  Functions of the time itself are still evaluated at the nominal times: FESD is for autonomous
+   dynamics (as nosnoc's).
+2. **Switch detection** by cross complementarity: within an element the pairs already hold between all of
+   its points (``cc_cross`` of a transcription with ncp > 1), and here ``G(e, j) ⊥ H(e − 1, end)`` for every
+   point j of element e: the pair's second side at the boundary an element starts from.  With θ ⊥ λ of
+   Stewart's form, a mode active in element e must have λ = 0 at its left boundary, so a mode can only
+   change where two elements meet — and since h is free, the boundary moves onto the switch.
+3. **Step equilibration** (``step_equilibration=``): the lengths h are not determined where nothing
+   switches, so a term in the objective picks them.  Default ``"l2_relaxed_scaled"``, nosnoc's default:
+   ρ·tanh(ν_e/σ)·((h_e − h_{e−1})/ĥ)² between neighbours of a group, with ν_e = Π_i η_{e,i} and
+   η_{e,i} = ΣG_i(e−1)·ΣG_i(e) + ΣH_i(e−1)·ΣH_i(e) (sums over the elements' points, H's including the
+   boundary it starts from): η_{e,i} = 0 exactly when pair i changes its active side between e−1 and e, so
+   neighbours are pushed to equal lengths except across a switch.  ``"l2_relaxed"`` drops the tanh,
+   ``"heuristic_delta"`` is ρ·Σ((h_e − h_{e−1})/ĥ)² (it also pulls at switches), ``"heuristic_mean"``
+   ρ·Σ((h_e − ĥ_e)/ĥ)², ``"none"`` adds nothing.  Unlike nosnoc the differences are divided by the nominal
+   length ĥ, so ρ is unit-free (nosnoc's ρ_h = 1 on seconds² is ~1e-6 on the 0.08 s motor).
+
+A switch is only seen by a pair whose element's last point is its right end: Radau (any ncp) and implicit
+Euler; Legendre and explicit Euler are refused.  The new components go on one block (``_robocop_fesd``):
+``h``, ``horizon`` (the sums), ``cross_boundary`` (a pyomo.mpec Complementarity), ``equilibration`` (an
+Expression added to the active objective).  The record (:class:`Fesd`) is kept in the model's private data:
+``get_fesd(model)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pyomo.environ as pe
+from pyomo.common.config import In
+from pyomo.common.modeling import unique_component_name
+from pyomo.core.base.transformation import Transformation, TransformationFactory
+from pyomo.core.expr.visitor import replace_expressions
+from pyomo.mpec import Complementarity, complements
+
+from pyomo_robocop.errors import RobocopError
+from pyomo_robocop.transform.config import config_from_table
+from pyomo_robocop.transform.fesd_layout import Layout, read_layout, side_value
+
+STEP_EQUILIBRATION = ("l2_relaxed_scaled", "l2_relaxed", "heuristic_delta", "heuristic_mean", "none")
+
+
+class FesdError(RobocopError, ValueError):
+    """robocop.fesd cannot be applied to this model as it is; the message says what to change."""
+
+
+def _gamma(value: Any) -> float:
+    gamma = float(value)
+    if not 0.0 < gamma < 1.0:
+        raise ValueError(f"gamma = {value!r} must lie in (0, 1): h_e ∈ [(1 − γ)ĥ_e, (1 + γ)ĥ_e] keeps h_e > 0")
+    return gamma
+
+
+def _positive(value: Any) -> float:
+    number = float(value)
+    if not (math.isfinite(number) and number > 0):
+        raise ValueError(f"{value!r} must be a finite number > 0")
+    return number
+
+
+def _group_size(value: Any) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or int(value) != value or int(value) < 1:
+        raise ValueError(f"elements_per_group = {value!r} must be a whole number ≥ 1 (or None: the horizon)")
+    return int(value)
+
+
+def _optional(value: Any) -> Any:
+    return value
+
+
+CONFIG = config_from_table(
+    "robocop.fesd",
+    [
+        ("gamma", 0.9, _gamma, "element lengths h_e ∈ [(1 − γ)ĥ_e, (1 + γ)ĥ_e], 0 < γ < 1"),
+        ("elements_per_group", None, _group_size, "Σh fixed over groups of this many elements (None: horizon)"),
+        ("step_equilibration", "l2_relaxed_scaled", In(STEP_EQUILIBRATION), "the term that picks free h"),
+        ("rho", 1.0, _positive, "weight ρ of the step-equilibration term (unit-free, module docstring)"),
+        ("sigma", 0.1, _positive, "σ of l2_relaxed_scaled: tanh(ν/σ)"),
+        ("time", None, _optional, "the ContinuousSet of a pyomo.dae model (default: its only one)"),
+        ("running_cost", None, _optional, "Expressions integrated over time (default: running_cost / Integrals)"),
+        ("block_name", "_robocop_fesd", str, "name of the block the new components go on"),
+    ],
+)
+
+
+@dataclass
+class Fesd:
+    """What ``robocop.fesd`` added: ``block`` (with ``h``), the nominal boundaries ``nominal`` t̂_0 … t̂_T and the
+    element groups whose lengths sum to their nominal span."""
+
+    block: Any
+    nominal: np.ndarray
+    groups: list[list[int]]
+    step_equilibration: str
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """The element lengths h_e at the model's current point (the model's time unit)."""
+        return np.array([pe.value(self.block.h[e]) for e in range(len(self.nominal) - 1)])
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        """t_0 … t_T of the current point: t_0 + cumulative h."""
+        return self.nominal[0] + np.concatenate(([0.0], np.cumsum(self.lengths)))
+
+    def time_of(self, nominal_time: Any, element: Any) -> np.ndarray:
+        """The FESD time of points given by their nominal time and element (arrays of equal length)."""
+        t, e = np.asarray(nominal_time, dtype=float), np.asarray(element, dtype=int)
+        scale = self.lengths / np.diff(self.nominal)
+        return self.boundaries[e] + (t - self.nominal[e]) * scale[e]
+
+    def retime(self, result: Any) -> Any:
+        """``result`` with every frame that has an ``element`` column indexed by FESD time (in place)."""
+        for value in vars(result).values():
+            if hasattr(value, "columns") and "element" in value.columns:
+                index = self.time_of(value.index.to_numpy(), value["element"].to_numpy())
+                value.index = type(value.index)(index, name=value.index.name)
+        return result
+
+    def equilibration_value(self) -> float:
+        return float(pe.value(self.block.equilibration))
+
+
+class _PrivateData:
+    def __init__(self) -> None:
+        self.record: Fesd | None = None
+
+
+pe.Block.register_private_data_initializer(_PrivateData)
+
+
+def get_fesd(model: pe.Block) -> Fesd | None:
+    """The record of ``robocop.fesd`` on ``model``, or None if it was not applied."""
+    return model.private_data().record
+
+
+@TransformationFactory.register(
+    "robocop.fesd", doc="Finite elements with switch detection: free element lengths, cross complementarity"
+)
+class FiniteElementsWithSwitchDetection(Transformation):
+    """``robocop.fesd`` (module docstring)."""
+
+    CONFIG = CONFIG
+
+    def _apply_to(self, model: pe.Block, **kwds: Any) -> None:
+        config = self.CONFIG(kwds.pop("options", {}))
+        config.set_value(kwds)
+        if get_fesd(model) is not None:
+            raise FesdError(f"robocop.fesd was already applied to {model.name}")
+        layout = read_layout(model, config.time, config.running_cost, FesdError)
+        groups = _groups(len(layout.nominal) - 1, config.elements_per_group)
+        blk = pe.Block()
+        model.add_component(unique_component_name(model, config.block_name), blk)
+        _add_lengths(blk, layout, groups, config.gamma)
+        _stretch(layout, blk)
+        _add_cross_pairs(blk, layout)
+        _add_equilibration(model, blk, layout, groups, config)
+        model.private_data().record = Fesd(blk, layout.nominal, groups, config.step_equilibration)
+
+
+def _groups(n_elements: int, size: int | None) -> list[list[int]]:
+    if size is None:
+        return [list(range(n_elements))]
+    if n_elements % size:
+        raise FesdError(f"elements_per_group = {size} does not divide the {n_elements} elements")
+    return [list(range(g, g + size)) for g in range(0, n_elements, size)]
+
+
+def _add_lengths(blk: pe.Block, layout: Layout, groups: list[list[int]], gamma: float) -> None:
+    """h_e within [(1 − γ)ĥ_e, (1 + γ)ĥ_e], Σ_group h = Σ_group ĥ."""
+    nominal = np.diff(layout.nominal)
+    elements = range(len(nominal))
+    blk.h = pe.Var(
+        elements,
+        bounds=lambda b, e: ((1 - gamma) * nominal[e], (1 + gamma) * nominal[e]),
+        initialize=lambda b, e: float(nominal[e]),
+    )
+    blk.horizon = pe.Constraint(
+        range(len(groups)), rule=lambda b, g: sum(b.h[e] for e in groups[g]) == float(nominal[groups[g]].sum())
+    )
+
+
+def _stretch(layout: Layout, blk: pe.Block) -> None:
+    """Derivatives in the model's rows → (ĥ_e/h_e)·derivative; running-cost terms → (h_e/ĥ_e)·term."""
+    nominal = np.diff(layout.nominal)
+    substitute = {id(var): var * (float(nominal[e]) / blk.h[e]) for var, e in layout.derivatives}
+    for con in layout.rows:
+        con.set_value(replace_expressions(con.expr, substitute, remove_named_expressions=False))
+    for expression, terms in layout.running_cost:
+        expression.set_value(sum(term * (blk.h[e] / float(nominal[e])) for term, e in terms))
+
+
+def _add_cross_pairs(blk: pe.Block, layout: Layout) -> None:
+    """G(e, j) ⊥ H(e − 1, end) for each pair, every point j of element e ≥ 1."""
+    table = {}
+    for points in layout.pairs.values():
+        for e in range(1, len(points)):
+            if not points[e] or not points[e - 1]:
+                continue
+            last = points[e - 1][-1]
+            for point in points[e]:
+                table[len(table)] = (point[0], last[1])
+    if not table:
+        raise FesdError("no two neighbouring elements both hold a complementarity pair: nothing to detect")
+    blk.cross_boundary = Complementarity(list(table), rule=lambda b, i: complements(*table[i]))
+
+
+def _add_equilibration(model: pe.Block, blk: pe.Block, layout: Layout, groups: list, config: Any) -> None:
+    nominal = np.diff(layout.nominal)
+    mode, rho = config.step_equilibration, config.rho
+    terms = []
+    for group in groups:
+        for e in group:
+            scale = float(nominal[e])
+            if mode == "heuristic_mean":
+                terms.append(rho * ((blk.h[e] - scale) / scale) ** 2)
+            elif mode != "none" and e != group[0]:
+                delta2 = ((blk.h[e] - blk.h[e - 1]) / scale) ** 2
+                terms.append(rho * _switch_indicator(layout, e, mode, config.sigma) * delta2)
+    blk.equilibration = pe.Expression(expr=sum(terms) if terms else 0.0)
+    objectives = list(model.component_data_objects(pe.Objective, active=True, descend_into=True))
+    if len(objectives) != 1:
+        raise FesdError(f"{model.name} has {len(objectives)} active objectives; robocop.fesd needs exactly one")
+    objective = objectives[0]
+    objective.set_value(
+        objective.expr + (blk.equilibration if objective.sense == pe.minimize else -blk.equilibration)
+    )
+
+
+def _switch_indicator(layout: Layout, e: int, mode: str, sigma: float) -> Any:
+    """1 for heuristic_delta; else tanh(ν_e/σ) (scaled) or ν_e, ν_e = Π_i η_{e,i} (module docstring)."""
+    if mode == "heuristic_delta":
+        return 1.0
+    nu = 1.0
+    for points in layout.pairs.values():
+        if not points[e] or not points[e - 1]:
+            continue
+        sums = [_sides(points, k) for k in (e - 1, e)]
+        nu = nu * (sums[0][0] * sums[1][0] + sums[0][1] * sums[1][1])
+    return pe.tanh(nu / sigma) if mode == "l2_relaxed_scaled" else nu
+
+
+def _sides(points: list, e: int) -> tuple[Any, Any]:
+    """(ΣG, ΣH) over element e's points, H's sum with the previous element's last point."""
+    G = sum(side_value(p[0]) for p in points[e])
+    H = sum(side_value(p[1]) for p in points[e])
+    if e > 0 and points[e - 1]:
+        H = H + side_value(points[e - 1][-1][1])
+    return G, H
+
+
+__all__: list[str] = ["FesdError", "Fesd", "FiniteElementsWithSwitchDetection", "get_fesd", "STEP_EQUILIBRATION"]
