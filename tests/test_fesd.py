@@ -17,20 +17,20 @@ import pyomo_robocop as prc
 from pyomo_robocop.transform.fesd import FesdError, get_fesd
 
 
-def block_ocp(T: int = 8, tf: float = 2.2) -> prc.OCP:
+def block_ocp(T: int = 8, tf: float = 2.2, form: str = "stewart") -> prc.OCP:
     ocp = prc.OCP(T=T, tf=tf)
     ocp.state("p", start=0.0)
     ocp.state("v", start=1.0)
     ocp.control("u", lb=0.0, ub=0.0)
     ocp.set_der("p", lambda v: v.v)
-    ocp.switched("friction", lambda v: [v.v], [[1], [-1]], {"v": [lambda v: v.u - 1.0, lambda v: v.u + 1.0]})
+    ocp.switched("friction", lambda v: [v.v], [[1], [-1]], {"v": [lambda v: v.u - 1.0, lambda v: v.u + 1.0]}, form)
     ocp.add_objective(running=lambda v: v.u**2)
     return ocp
 
 
-def stick_time(fesd, res) -> float:
-    """The boundary where the sliding mode (θ₊ = 1) ends."""
-    theta = res.algebraic.groupby("element")["friction_theta0"].mean().to_numpy()
+def stick_time(fesd, res, weight: str = "friction_theta0") -> float:
+    """The boundary where the sliding mode (θ₊ = 1, or α = 1) ends."""
+    theta = res.algebraic.groupby("element")[weight].mean().to_numpy()
     e = int(np.flatnonzero(theta < 0.99)[0])
     return float(fesd.boundaries[e])
 
@@ -84,6 +84,16 @@ def friction_dae(nfe: int = 8, tf: float = 2.2) -> pe.ConcreteModel:
     m.obj = pe.Objective(expr=0.0 * m.p[tf])
     prc.discretize(m, "dae.collocation", nfe=nfe, ncp=1, scheme="LAGRANGE-RADAU")
     return m
+
+
+def test_fesd_on_the_step_form(ipopt):
+    tr = block_ocp(form="step").transcribe("radau", 2)
+    pe.TransformationFactory("robocop.fesd").apply_to(tr.model, step_equilibration="heuristic_mean")
+    res = prc.solve_ocp_mpcc(tr, progress=False)
+    fesd = get_fesd(tr.model)
+    assert res.status == "optimal"
+    assert stick_time(fesd, res, "friction_alpha0") == pytest.approx(1.0, abs=1e-6)
+    assert fesd.retime(res).states["p"].iloc[-1] == pytest.approx(0.5, abs=1e-6)
 
 
 def test_a_pyomo_dae_model_discretised_by_the_package(ipopt):

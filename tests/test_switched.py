@@ -78,3 +78,20 @@ def test_a_refused_declaration_leaves_the_ocp_as_it_was():
     with pytest.raises(prc.ProblemError, match="without a derivative"):
         ocp.switched("f", lambda v: [v.v], [[1], [-1]], {"v": [lambda v: 1.0, lambda v: -1.0]})
     assert ocp._algebraic == [] and ocp._pairs == []  # noqa: SLF001
+
+
+@pytest.mark.parametrize("u,v0", [(0.5, 0.0), (2.0, 0.0), (0.0, 1.0)])
+def test_the_step_form_gives_the_stewart_solution(ipopt, u, v0):
+    # α = H(v) is θ₊ of Stewart's form: the three behaviours above, the same states and weights
+    stewart, step = block(u, v0).solve(), block(u, v0, form="step").solve()
+    assert step.status == "optimal" and step.info["residual"] <= 1e-8
+    assert step.states["v"].to_numpy() == pytest.approx(stewart.states["v"].to_numpy(), abs=1e-8)
+    alpha = step.algebraic["friction_alpha0"].to_numpy()
+    assert alpha == pytest.approx(stewart.algebraic["friction_theta0"].to_numpy(), abs=1e-7)
+
+
+def test_the_step_form_refuses_what_it_cannot_write():
+    with pytest.raises(prc.ProblemError, match="distinct ±1 pattern"):
+        block(0.0, 0.0, form="step", signs=[[1, 0], [-1, 0]], switching=lambda v: [v.v, v.p])
+    with pytest.raises(prc.ProblemError, match="form='magic'"):
+        block(0.0, 0.0, form="magic")

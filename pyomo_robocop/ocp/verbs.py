@@ -208,11 +208,18 @@ class OCP:
         self._slacks.append(slack)
         self._equations.append((label, g, slack))
 
-    def switched(self, name: str, switching: Callable, signs: Any, dynamics: dict[str, list[Callable]]):
-        """Filippov dynamics in Stewart's form (:mod:`pyomo_robocop.ocp.switched`): ``switching(v)`` the n_c
-        switching functions, ``signs`` one row of signs per mode, ``dynamics`` {state: one function per mode}.
-        Returns the names of the mode weights θ (algebraic variables, in the results)."""
-        return add_filippov(self, name, switching, signs, dynamics)
+    def switched(
+        self,
+        name: str,
+        switching: Callable,
+        signs: Any,
+        dynamics: dict[str, list[Callable]],
+        form: str = "stewart",
+    ):
+        """Filippov dynamics (:mod:`pyomo_robocop.ocp.switched`): ``switching(v)`` the n_c switching functions,
+        ``signs`` one row of signs per mode, ``dynamics`` {state: one function per mode}; ``form`` "stewart"
+        (mode weights θ) or "step" (step functions α of the c_j).  Returns the names of θ (or α)."""
+        return add_filippov(self, name, switching, signs, dynamics, form)
 
     def complementarity(self, a: str, b: str):
         """0 ≤ a − lb_a ⊥ b − lb_b ≥ 0 for two algebraic variables (each measured from its lower bound)."""
