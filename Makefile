@@ -15,9 +15,9 @@ setup: $(STAMP) ipopt
 $(PY):
 	bash scripts/bootstrap_python.sh $(VENV)
 
-# the suite also runs the CasADi notebooks, Dask sweeps, MuJoCo loops and a scipy class file: make installs those extras
+# the suite also runs the CasADi notebooks, Dask sweeps, MuJoCo loops, a scipy class file and nosnoc: make installs those extras
 $(STAMP): setup.cfg pyproject.toml | $(PY)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare,distributed,sim,pyrobocop]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,compare,distributed,sim,pyrobocop,nonsmooth]'
 	touch $@
 
 ipopt: | $(PY)

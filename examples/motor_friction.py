@@ -26,6 +26,7 @@ from pyomo_robocop.testing.nonsmooth import (
     motor_friction_ocp,
     motor_rhs,
     resimulate,
+    sign_changes,
     stage_controls,
 )
 
@@ -36,11 +37,6 @@ REFERENCE_J = 1.1504  # issue 21, implicit Euler
 def solve(delta0: float = 1e-4, **loop):
     """The implicit-Euler solution (Radau, one point per element) from the δ loop's first δ ``delta0``."""
     return motor_friction_ocp(STAGES, ELEMENTS_PER_STAGE, TF).solve(delta0=delta0, progress=False, **loop)
-
-
-def sign_changes(sim) -> list[float]:
-    """The re-simulation's switches out of a moving mode (leaving the start's sticking is not a sign change)."""
-    return [t for t, before in zip(sim.switches, sim.modes[:-1]) if before != 0]
 
 
 def check(res) -> dict:

@@ -231,3 +231,22 @@ def mode_switches(res: Any, theta: str, boundaries: Any) -> list[float]:
     frame = res.algebraic
     modes = np.round(2.0 * frame.groupby("element")[theta].mean().to_numpy()) / 2.0
     return [float(boundaries[e + 1]) for e in range(len(modes) - 1) if modes[e] != modes[e + 1]]
+
+
+def sign_changes(sim: Resimulation) -> list[float]:
+    """The re-simulation's switches out of a moving mode (leaving a sticking phase is not a sign change)."""
+    return [t for t, before in zip(sim.switches, sim.modes[:-1]) if before != 0]
+
+
+def switch_error(found: Any, simulated: Any) -> float:
+    """max |found − simulated| over switching times listed in the same order; inf when the counts differ."""
+    found, simulated = np.asarray(found, dtype=float), np.asarray(simulated, dtype=float)
+    return float(np.abs(found - simulated).max()) if found.shape == simulated.shape and found.size else np.inf
+
+
+def boundary_states(res: Any, names: Any) -> Any:
+    """The states at t_0 and at every element's end (its last point), indexed by time."""
+    frame = res.states
+    last = frame.groupby("element")["point"].transform("max")
+    keep = (frame["point"] == last) | (np.arange(len(frame)) == 0)
+    return frame.loc[keep.to_numpy(), list(names)]

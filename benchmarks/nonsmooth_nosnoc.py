@@ -1,0 +1,196 @@
+"""pyomo-robocop against nosnoc 0.2 on nosnoc's motor with friction and friction cart-pole (issue 21).
+
+Both tools solve the same maths (:mod:`pyomo_robocop.testing.nonsmooth`: one right-hand side function, given to
+nosnoc as CasADi SX) at matched settings: the same control stages and finite elements per stage, the same
+Radau IIA points per element, Stewart's form, and three settings — ``implicit_euler`` (one point, fixed grid),
+``radau2`` (two points, fixed grid), ``radau2_fesd`` (two points, switch detection: ours ``robocop.fesd``
+with Σh fixed per control stage, nosnoc's ``use_fesd``, both with the step equilibration
+l2_relaxed_scaled).  Each tool runs its own homotopy with a complementarity tolerance of 1e-6 (nosnoc's
+``comp_tol``, our ``tol``); nosnoc's other options are its defaults.
+
+Printed per case: J, the complementarity residual (each tool's own measure), the switching times against the
+controls re-simulated by scipy's event-detecting ``solve_ivp`` (the motor's two sign changes of v1), the
+final-state error of the re-simulation (motor: ‖x(t_f) − x*‖), the first-second error (cart-pole: max over
+the element boundaries t ≤ 1 s of ‖x_sim − x‖), wall times (build + solve) and the ratio ours/nosnoc.  The
+runs are interleaved (ours, nosnoc, ours, ...) in one process; ``--repeats`` takes the median.
+
+Run: ``python benchmarks/nonsmooth_nosnoc.py [--short] [--repeats N]``; writes
+``comparisons/results/nonsmooth_nosnoc.{csv,md}`` (``--short``: ``nonsmooth_nosnoc_short.*``; ``--out DIR``
+elsewhere).  nosnoc's J is its ``cost_val``: on these runs half of ours for the same trajectory (its Radau
+weights integrate the stage cost over h/2, ``B_irk``), so compare the switches and errors, not J's digits.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyomo.environ as pe
+from common import RESULTS, md_table
+
+import pyomo_robocop as prc
+from pyomo_robocop.testing import nonsmooth as ns
+from pyomo_robocop.transform.fesd import get_fesd
+
+SETTINGS = {"implicit_euler": (1, False), "radau2": (2, False), "radau2_fesd": (2, True)}
+PROBLEMS = {
+    # name: (stages, elements per stage, t_f, x0, switching index, rhs, states)
+    "motor": (30, 2, 0.08, np.zeros(5), 1, ns.motor_rhs, ns.MOTOR_STATES),
+    "cartpole": (20, 2, 5.0, np.array([1.0, 0.0, 0.0, 0.0]), 2, ns.cartpole_rhs, ns.CARTPOLE_STATES),
+}
+TOL = 1e-6
+
+
+# -- ours ---------------------------------------------------------------------------------------------------------
+def solve_ours(problem: str, setting: str, stages: int) -> dict[str, Any]:
+    """Our solution: J, residual, element boundaries, boundary states, stage controls, θ₊ per element."""
+    _, per_stage, tf, *_ = PROBLEMS[problem]
+    ncp, fesd = SETTINGS[setting]
+    start = time.perf_counter()
+    build = ns.motor_friction_ocp if problem == "motor" else ns.cartpole_friction_ocp
+    tr = build(stages, per_stage, tf).transcribe("radau", ncp)
+    if fesd:
+        pe.TransformationFactory("robocop.fesd").apply_to(tr.model, elements_per_group=per_stage)
+    res = prc.solve_ocp_mpcc(tr, tol=TOL, progress=False)
+    seconds = time.perf_counter() - start
+    record = get_fesd(tr.model)
+    boundaries = record.boundaries if record else np.linspace(0.0, tf, stages * per_stage + 1)
+    theta = res.algebraic.groupby("element")["friction_theta0"].mean().to_numpy()
+    J = res.objective - (record.equilibration_value() if record else 0.0)
+    states = ns.boundary_states(res, PROBLEMS[problem][6]).to_numpy()
+    return {
+        "J": J,
+        "residual": res.info["residual"],
+        "status": res.status,
+        "seconds": seconds,
+        "boundaries": boundaries,
+        "states": states,
+        "u": ns.stage_controls(res, "u", per_stage),
+        "theta": theta,
+    }
+
+
+# -- nosnoc -------------------------------------------------------------------------------------------------------
+def solve_nosnoc(problem: str, setting: str, stages: int) -> dict[str, Any]:
+    """nosnoc's solution of the same problem, in the same dictionary as :func:`solve_ours`."""
+    import casadi as ca
+    import nosnoc
+
+    _, per_stage, tf, x0, index, rhs, names = PROBLEMS[problem]
+    ncp, fesd = SETTINGS[setting]
+    start = time.perf_counter()
+    x, u = ca.SX.sym("x", len(names)), ca.SX.sym("u")
+    xs = [x[i] for i in range(len(names))]
+    kw = {"cos": ca.cos, "sin": ca.sin} if problem == "cartpole" else {}
+    f = [ca.vertcat(*rhs(xs, u, sign, **kw)) for sign in (1.0, -1.0)]
+    model = nosnoc.NosnocModel(x=x, F=[ca.horzcat(*f)], S=[np.array([[1], [-1]])], c=[x[index]], x0=x0, u=u)
+    ocp = _nosnoc_ocp(problem, x, u)
+    opts = nosnoc.NosnocOpts()
+    opts.irk_scheme = nosnoc.IrkSchemes.RADAU_IIA
+    opts.n_s, opts.use_fesd, opts.comp_tol, opts.print_level = ncp, fesd, TOL, 0
+    opts.step_equilibration = nosnoc.StepEquilibrationMode.L2_RELAXED_SCALED
+    opts.N_stages, opts.N_finite_elements, opts.terminal_time = stages, per_stage, tf
+    solver = nosnoc.NosnocSolver(opts, model, ocp)
+    out = solver.solve()
+    seconds = time.perf_counter() - start
+    theta = np.array([np.asarray(t).ravel()[0] for t in out["theta_list"]])
+    return {
+        "J": float(out["cost_val"]),
+        "residual": float(solver.problem.comp_res(out["w_sol"], solver.p_val)),
+        "status": str(out["status"]),
+        "seconds": seconds,
+        "boundaries": np.asarray(out["t_grid"], dtype=float),
+        "states": np.asarray(out["x_traj"], dtype=float).reshape(-1, len(names)),
+        "u": np.asarray(out["u_list"], dtype=float).ravel(),
+        "theta": theta,
+    }
+
+
+def _nosnoc_ocp(problem: str, x: Any, u: Any) -> Any:
+    import nosnoc
+
+    if problem == "motor":
+        return nosnoc.NosnocOcp(
+            lbu=np.array([-5.0]), ubu=np.array([5.0]), f_q=u**2, g_terminal=x - np.array(ns.MOTOR_TARGET)
+        )
+    ref = np.array(ns.CARTPOLE_REF)
+    Q, QT = np.diag(ns.CARTPOLE_Q), np.diag(ns.CARTPOLE_Q_TERMINAL)
+    bound = np.array([5.0, np.inf, np.inf, np.inf])
+    return nosnoc.NosnocOcp(
+        lbu=np.array([-30.0]),
+        ubu=np.array([30.0]),
+        f_q=(x - ref).T @ Q @ (x - ref) + u**2,
+        f_terminal=(x - ref).T @ QT @ (x - ref),
+        lbx=-bound,
+        ubx=bound,
+    )
+
+
+# -- measures -----------------------------------------------------------------------------------------------------
+def measures(problem: str, sol: dict[str, Any], stages: int) -> dict[str, float]:
+    """Switching-time and re-simulation errors of one solution (module docstring)."""
+    _, per_stage, tf, x0, index, rhs, _ = PROBLEMS[problem]
+    stage_times = np.linspace(0.0, tf, stages + 1)
+    b = sol["boundaries"]
+    sim = ns.resimulate(rhs, x0, stage_times, sol["u"], index, b)
+    modes = np.round(2.0 * sol["theta"]) / 2.0
+    found = [float(b[e + 1]) for e in range(len(modes) - 1) if modes[e] != modes[e + 1] and modes[e] != 0.5]
+    out = {
+        "switch error": ns.switch_error(found[-2:], ns.sign_changes(sim)[-2:]) if problem == "motor" else np.nan
+    }
+    if problem == "motor":
+        out["final-state error"] = float(np.linalg.norm(sim.states[-1] - np.asarray(ns.MOTOR_TARGET)))
+        out["switches"] = ", ".join(f"{t:.5f}" for t in found[-2:])
+        out["re-simulated"] = ", ".join(f"{t:.5f}" for t in ns.sign_changes(sim)[-2:])
+    else:
+        first = b <= 1.0 + 1e-9
+        out["first-second error"] = float(np.linalg.norm(sim.states[first] - sol["states"][first], axis=1).max())
+    return out
+
+
+def run(cases: list[tuple[str, str, int]], repeats: int) -> pd.DataFrame:
+    rows = []
+    for problem, setting, stages in cases:
+        times: dict[str, list[float]] = {"ours": [], "nosnoc": []}
+        sols = {}
+        for _ in range(repeats):  # interleaved
+            for tool, solve in (("ours", solve_ours), ("nosnoc", solve_nosnoc)):
+                sols[tool] = solve(problem, setting, stages)
+                times[tool].append(sols[tool]["seconds"])
+        for tool, sol in sols.items():
+            row = {"problem": problem, "setting": setting, "stages": stages, "tool": tool, "status": sol["status"]}
+            row |= {"J": sol["J"], "residual": sol["residual"], "seconds": statistics.median(times[tool])}
+            rows.append(row | measures(problem, sol, stages))
+        rows[-2]["time ratio ours/nosnoc"] = rows[-2]["seconds"] / rows[-1]["seconds"]
+        print(pd.DataFrame(rows[-2:]).to_string(index=False), flush=True)
+    return pd.DataFrame(rows)
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--short", action="store_true", help="the motor on implicit Euler only (~10 s)")
+    parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--out", default=str(RESULTS), help="folder for the csv and md tables")
+    args = parser.parse_args(argv)
+    logging.getLogger("pyomo_robocop").setLevel(logging.WARNING)
+    if args.short:
+        cases = [("motor", "implicit_euler", PROBLEMS["motor"][0])]
+    else:
+        cases = [(p, s, PROBLEMS[p][0]) for p in PROBLEMS for s in SETTINGS]
+    table = run(cases, args.repeats)
+    name = "nonsmooth_nosnoc_short" if args.short else "nonsmooth_nosnoc"
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out / f"{name}.csv", index=False)
+    (out / f"{name}.md").write_text(md_table(table.round(6), index=False) + "\n")
+    return table
+
+
+if __name__ == "__main__":
+    main()
