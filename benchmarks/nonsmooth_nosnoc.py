@@ -139,15 +139,12 @@ def measures(problem: str, sol: dict[str, Any], stages: int) -> dict[str, float]
     stage_times = np.linspace(0.0, tf, stages + 1)
     b = sol["boundaries"]
     sim = ns.resimulate(rhs, x0, stage_times, sol["u"], index, b)
-    modes = np.round(2.0 * sol["theta"]) / 2.0
-    found = [float(b[e + 1]) for e in range(len(modes) - 1) if modes[e] != modes[e + 1] and modes[e] != 0.5]
-    out = {
-        "switch error": ns.switch_error(found[-2:], ns.sign_changes(sim)[-2:]) if problem == "motor" else np.nan
-    }
+    found, simulated = ns.solution_switches(sol["theta"], b), ns.sign_changes(sim)
+    out = {"switch error": ns.switch_error(found, simulated) if problem == "motor" else np.nan}
     if problem == "motor":
         out["final-state error"] = float(np.linalg.norm(sim.states[-1] - np.asarray(ns.MOTOR_TARGET)))
-        out["switches"] = ", ".join(f"{t:.5f}" for t in found[-2:])
-        out["re-simulated"] = ", ".join(f"{t:.5f}" for t in ns.sign_changes(sim)[-2:])
+        out["switches"] = ", ".join(f"{t:.6f}" for t in found)
+        out["re-simulated"] = ", ".join(f"{t:.6f}" for t in simulated)
     else:
         first = b <= 1.0 + 1e-9
         out["first-second error"] = float(np.linalg.norm(sim.states[first] - sol["states"][first], axis=1).max())

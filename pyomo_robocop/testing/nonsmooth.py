@@ -226,16 +226,22 @@ def stage_controls(res: Any, name: str, elements_per_stage: int) -> np.ndarray:
 
 
 def mode_switches(res: Any, theta: str, boundaries: Any) -> list[float]:
-    """Times where a solution's mode changes: the element boundaries (``boundaries``: t_0 … t_T) between two
-    elements whose mode weight ``theta`` rounds differently (1, 0, or ½ for a sliding element)."""
-    frame = res.algebraic
-    modes = np.round(2.0 * frame.groupby("element")[theta].mean().to_numpy()) / 2.0
-    return [float(boundaries[e + 1]) for e in range(len(modes) - 1) if modes[e] != modes[e + 1]]
+    """:func:`solution_switches` of a result: ``theta`` the mode weight's column, averaged per element."""
+    return solution_switches(res.algebraic.groupby("element")[theta].mean().to_numpy(), boundaries)
+
+
+def solution_switches(theta: Any, boundaries: Any, clear: float = 0.1) -> list[float]:
+    """Times where a solution's velocity changes sign: the boundary (``boundaries``: t_0 … t_T) between
+    elements whose mode weight θ₊ (one value per element) is clearly 1 and clearly 0 (within ``clear``);
+    elements in between (sliding, or at rest at the end) are not a mode."""
+    modes = [(e, 1 if value > 1 - clear else -1) for e, value in enumerate(theta) if min(value, 1 - value) < clear]
+    return [float(boundaries[e + 1]) for (e, a), (_, b) in zip(modes, modes[1:]) if a != b]
 
 
 def sign_changes(sim: Resimulation) -> list[float]:
-    """The re-simulation's switches out of a moving mode (leaving a sticking phase is not a sign change)."""
-    return [t for t, before in zip(sim.switches, sim.modes[:-1]) if before != 0]
+    """The re-simulation's switches from one moving mode to the other (sticking and breaking loose are not
+    sign changes)."""
+    return [t for t, a, b in zip(sim.switches, sim.modes[:-1], sim.modes[1:]) if a * b < 0]
 
 
 def switch_error(found: Any, simulated: Any) -> float:

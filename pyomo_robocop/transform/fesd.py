@@ -28,10 +28,11 @@ kink: the error is O(h) whatever the order.  FESD makes the grid part of the sol
    change where two elements meet — and since h is free, the boundary moves onto the switch.
 3. **Step equilibration** (``step_equilibration=``): the lengths h are not determined where nothing
    switches, so a term in the objective picks them.  Default ``"l2_relaxed_scaled"``, nosnoc's default:
-   ρ·tanh(ν_e/σ)·((h_e − h_{e−1})/ĥ)² between neighbours of a group, with ν_e = Π_i η_{e,i} and
+   ρ·ν_e/(ν_e + σ)·((h_e − h_{e−1})/ĥ)² between neighbours of a group (nosnoc's tanh(ν_e/σ) as a rational
+   function: no exponential to overflow in AMPL's derivative), with ν_e = Π_i η_{e,i} and
    η_{e,i} = ΣG_i(e−1)·ΣG_i(e) + ΣH_i(e−1)·ΣH_i(e) (sums over the elements' points, H's including the
    boundary it starts from): η_{e,i} = 0 exactly when pair i changes its active side between e−1 and e, so
-   neighbours are pushed to equal lengths except across a switch.  ``"l2_relaxed"`` drops the tanh,
+   neighbours are pushed to equal lengths except across a switch.  ``"l2_relaxed"`` drops the saturation,
    ``"heuristic_delta"`` is ρ·Σ((h_e − h_{e−1})/ĥ)² (it also pulls at switches), ``"heuristic_mean"``
    ρ·Σ((h_e − ĥ_e)/ĥ)², ``"none"`` adds nothing.  Unlike nosnoc the differences are divided by the nominal
    length ĥ, so ρ is unit-free (nosnoc's ρ_h = 1 on seconds² is ~1e-6 on the 0.08 s motor).
@@ -101,7 +102,7 @@ CONFIG = config_from_table(
         ("elements_per_group", None, _group_size, "Σh fixed over groups of this many elements (None: horizon)"),
         ("step_equilibration", "l2_relaxed_scaled", In(STEP_EQUILIBRATION), "the term that picks free h"),
         ("rho", 1.0, _positive, "weight ρ of the step-equilibration term (unit-free, module docstring)"),
-        ("sigma", 0.1, _positive, "σ of l2_relaxed_scaled: tanh(ν/σ)"),
+        ("sigma", 0.1, _positive, "σ of l2_relaxed_scaled: ν/(ν + σ)"),
         ("time", None, _optional, "the ContinuousSet of a pyomo.dae model (default: its only one)"),
         ("running_cost", None, _optional, "Expressions integrated over time (default: running_cost / Integrals)"),
         ("block_name", "_robocop_fesd", str, "name of the block the new components go on"),
@@ -254,7 +255,7 @@ def _add_equilibration(model: pe.Block, blk: pe.Block, layout: Layout, groups: l
 
 
 def _switch_indicator(layout: Layout, e: int, mode: str, sigma: float) -> Any:
-    """1 for heuristic_delta; else tanh(ν_e/σ) (scaled) or ν_e, ν_e = Π_i η_{e,i} (module docstring)."""
+    """1 for heuristic_delta; else ν_e/(ν_e + σ) (scaled) or ν_e, ν_e = Π_i η_{e,i} (module docstring)."""
     if mode == "heuristic_delta":
         return 1.0
     nu = 1.0
@@ -263,7 +264,9 @@ def _switch_indicator(layout: Layout, e: int, mode: str, sigma: float) -> Any:
             continue
         sums = [_sides(points, k) for k in (e - 1, e)]
         nu = nu * (sums[0][0] * sums[1][0] + sums[0][1] * sums[1][1])
-    return pe.tanh(nu / sigma) if mode == "l2_relaxed_scaled" else nu
+    # ν/(ν + σ), not nosnoc's tanh(ν/σ): the same 0 at a switch and → 1 away from one (ν ≥ 0), but no exp in
+    # the derivative — AMPL's tanh′ overflowed on the cart-pole, where the λ's reach ~10 and ν/σ ≫ 700
+    return nu / (nu + sigma) if mode == "l2_relaxed_scaled" else nu
 
 
 def _sides(points: list, e: int) -> tuple[Any, Any]:
