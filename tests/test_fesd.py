@@ -86,6 +86,15 @@ def friction_dae(nfe: int = 8, tf: float = 2.2) -> pe.ConcreteModel:
     return m
 
 
+def test_the_package_pyomo_dae_layout(ipopt):
+    tr = block_ocp().transcribe("radau", 1, method="pyomo.dae")
+    pe.TransformationFactory("robocop.fesd").apply_to(tr.model, step_equilibration="heuristic_mean")
+    res = prc.solve_ocp_mpcc(tr, progress=False)
+    fesd = get_fesd(tr.model)
+    assert res.status == "optimal" and fesd.lengths.sum() == pytest.approx(2.2, abs=1e-10)
+    assert np.abs(fesd.boundaries - 1.0).min() < 1e-6
+
+
 def test_fesd_on_the_step_form(ipopt):
     tr = block_ocp(form="step").transcribe("radau", 2)
     pe.TransformationFactory("robocop.fesd").apply_to(tr.model, step_equilibration="heuristic_mean")
@@ -123,7 +132,7 @@ def test_a_pyomo_dae_model_discretised_by_the_package(ipopt):
 )
 def test_bad_options(options, match):
     tr = block_ocp().transcribe("radau", 1)
-    with pytest.raises((FesdError, ValueError), match=match):
+    with pytest.raises(FesdError, match=match):
         pe.TransformationFactory("robocop.fesd").apply_to(tr.model, **options)
 
 

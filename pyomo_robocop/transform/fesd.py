@@ -170,8 +170,11 @@ class FiniteElementsWithSwitchDetection(Transformation):
     CONFIG = CONFIG
 
     def _apply_to(self, model: pe.Block, **kwds: Any) -> None:
-        config = self.CONFIG(kwds.pop("options", {}))
-        config.set_value(kwds)
+        try:
+            config = self.CONFIG(kwds.pop("options", {}))
+            config.set_value(kwds)
+        except ValueError as err:  # a domain's message, as a package error naming the option
+            raise FesdError(f"robocop.fesd: {' '.join(str(err).split())}") from None
         if get_fesd(model) is not None:
             raise FesdError(f"robocop.fesd was already applied to {model.name}")
         layout = read_layout(model, config.time, config.running_cost, FesdError)

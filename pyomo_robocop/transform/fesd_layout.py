@@ -53,7 +53,8 @@ def read_layout(model: pe.Block, time: Any, running_cost: Any, error: type[Excep
     """The :class:`Layout` of ``model``; ``error`` for a model robocop.fesd cannot handle (names the fix)."""
     ocp = model.component("ocp")
     grid = element_grid(ocp) if isinstance(ocp, pe.Block) else None
-    if grid is not None and ocp.component("deriv") is not None and time is None:
+    direct = grid is not None and ocp.component("deriv") is not None and time is None
+    if direct:
         _check_scheme(grid.scheme, error)
         layout = Layout(np.asarray(grid.times, dtype=float))
         point_of = _direct_points(ocp)
@@ -69,7 +70,7 @@ def read_layout(model: pe.Block, time: Any, running_cost: Any, error: type[Excep
         skip = _dae_derivatives(model, tset, layout, error)
         own = [ocp.running_cost] if grid is not None and ocp.component("running_cost") is not None else None
         costs = own or _integrals(model, tset) if running_cost is None else _components(model, running_cost, error)
-    element = _element_rule(layout.nominal, grid is not None and time is None)
+    element = _element_rule(layout.nominal, direct)
     layout.rows = _rows(model, layout.derivatives, skip)
     layout.running_cost = [(c, _split_terms(c, point_of, element, error)) for c in costs]
     layout.pairs = _pairs(model, point_of, element, len(layout.nominal) - 1)
