@@ -185,7 +185,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / f"{name}.csv", index=False)
-    (out / f"{name}.md").write_text(md_table(table.round(6), index=False) + "\n")
+    shown = table.round(6).assign(residual=table["residual"].map("{:.2e}".format))
+    (out / f"{name}.md").write_text(md_table(shown, index=False) + "\n")
     return table
 
 
