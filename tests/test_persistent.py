@@ -276,3 +276,22 @@ def test_the_multipliers_a_live_resolve_keeps_are_the_file_routes(server):
         for x, y in ((a.dual, b.dual), (a.zL, b.zL), (a.zU, b.zU)):
             np.testing.assert_array_equal(x, y)
     live.close()
+
+
+def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server):
+    from pyomo_robocop.testing.ocps import vbp_ocp
+
+    live, files = (vbp_ocp(T=20).solver(persistent=p, progress=False) for p in (True, False))
+    for x0 in (1.0, 0.8, 1.2):
+        for s in (live, files):
+            s.set_initial_state([x0])
+        a, b = live.solve(), files.solve()
+        assert (a.status, a.iterations, a.objective) == (
+            b.status,
+            b.iterations,
+            b.objective,
+        ) and a.status == "optimal"
+    assert live.nl_writes["live"] > 0 and "live" not in files.nl_writes
+    # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
+    assert live.nl_writes["full"] == 2 and live._cache._server.starts == 1
+    live.close()
