@@ -7,12 +7,17 @@ examples and the comparison notebooks' ``harness.py`` are files, run here (``run
 
 from __future__ import annotations
 
+import os
 import runpy
 from functools import cache
 from pathlib import Path
 from types import SimpleNamespace
+from unittest import mock
 
 import pandas as pd
+
+import pyomo_robocop as prc
+from pyomo_robocop.solve.executable import ENV_VAR, IpoptExecutable
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "comparisons" / "results"  # where every benchmark writes its tables and plots
@@ -41,3 +46,11 @@ def example(name: str) -> SimpleNamespace:
 def comparisons_harness() -> SimpleNamespace:
     """The namespace of ``comparisons/harness.py`` (the notebooks' timing and CasADi helpers)."""
     return _run(ROOT / "comparisons" / "harness.py")
+
+
+def ipopt_at(path: str | Path | None) -> IpoptExecutable:
+    """The ipopt at ``path`` (or, for None, the one pyomo_robocop picks), probed for its version."""
+    if path is None:
+        return prc.find_ipopt()
+    with mock.patch.dict(os.environ, {ENV_VAR: str(Path(path).resolve())}):
+        return prc.find_ipopt()

@@ -35,14 +35,13 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
-from unittest import mock
 
 import pandas as pd
-from common import ROOT, comparisons_harness, example
+from common import ROOT, comparisons_harness, example, ipopt_at
 
 import pyomo_robocop as prc
 from pyomo_robocop.solve import mpcc
-from pyomo_robocop.solve.executable import ENV_VAR, IpoptExecutable
+from pyomo_robocop.solve.executable import IpoptExecutable
 from pyomo_robocop.testing.contacts import PlanarPusherSlipping
 from pyomo_robocop.testing.mpcc_problems import PROBLEMS
 from pyomo_robocop.testing.smooth import InvertedPendulum, ordering_options
@@ -52,14 +51,6 @@ harness = comparisons_harness()
 SYSTEMS = ("pendulum", "acrobot", "quadrotor")
 TARGETS = ("comparisons", "delta", "mpcc", "scaling")
 MPCC_GOAL = 0.7  # s per problem
-
-
-def executable(path: str | None) -> IpoptExecutable:
-    """The ipopt at ``path`` (or the one pyomo_robocop picks), probed for its version."""
-    if path is None:
-        return prc.find_ipopt()
-    with mock.patch.dict(os.environ, {ENV_VAR: str(Path(path).resolve())}):
-        return prc.find_ipopt()
 
 
 def notebook_problem(system: str) -> dict:
@@ -202,9 +193,9 @@ def main(argv=None) -> pd.DataFrame:
     parser.add_argument("--skip", nargs="*", choices=TARGETS, default=[])
     parser.add_argument("--out", type=Path, default=ROOT / "comparisons" / "results")
     args = parser.parse_args(argv)
-    exes = [("baseline", executable(None))]
+    exes = [("baseline", ipopt_at(None))]
     if args.candidate:
-        exes.append(("candidate", executable(args.candidate)))
+        exes.append(("candidate", ipopt_at(args.candidate)))
     rows = []
     if "scaling" not in args.skip:
         rows.append({**scaling_row(), "executable": "(any)"})

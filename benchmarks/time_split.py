@@ -37,7 +37,6 @@ parallel MUMPS).  Writes ``time_split.csv`` (one row per system, executable and 
 from __future__ import annotations
 
 import argparse
-import os
 import resource
 import statistics
 import subprocess
@@ -49,11 +48,11 @@ from unittest import mock
 import numpy as np
 import pandas as pd
 import pyomo.environ as pe
-from common import ROOT
+from common import ROOT, ipopt_at
 from pyomo.solvers.plugins.solvers.IPOPT import IPOPT
 
 import pyomo_robocop as prc
-from pyomo_robocop.solve.executable import ENV_VAR, IpoptExecutable
+from pyomo_robocop.solve.executable import IpoptExecutable
 from pyomo_robocop.testing.smooth import Acrobot, InvertedPendulum, Quadrotor
 
 CASES = {
@@ -73,14 +72,6 @@ PHASES = (
     "load",
     "result",
 )
-
-
-def executable(path: str | None) -> IpoptExecutable:
-    """The given ipopt (or the one pyomo_robocop picks), probed for its version."""
-    if path is None:
-        return prc.find_ipopt()
-    with mock.patch.dict(os.environ, {ENV_VAR: str(Path(path).resolve())}):
-        return prc.find_ipopt()
 
 
 def process_start(exe: IpoptExecutable, runs: int) -> tuple[float, float]:
@@ -229,7 +220,7 @@ def main(argv=None) -> pd.DataFrame:
     parser.add_argument("--no-casadi", action="store_true", help="skip the same-.nl run in CasADi's Ipopt")
     parser.add_argument("--out", type=Path, default=ROOT / "comparisons" / "results")
     args = parser.parse_args(argv)
-    exes = [executable(p) for p in (args.executable or [None])]
+    exes = [ipopt_at(p) for p in (args.executable or [None])]
     starts = {exe.path: process_start(exe, 3 * args.repeats) for exe in exes}
     for exe in exes:
         wall, cpu = starts[exe.path]

@@ -144,12 +144,16 @@ def libraries(info: Any) -> list[str]:
 
 
 class PyomoNlWriter:
-    """The default NL source: Pyomo's writer, as SolverFactory('ipopt') calls it, for every solve."""
+    """The default NL source: Pyomo's writer, as SolverFactory('ipopt') calls it, for every solve.
 
-    def __init__(self, model: pe.Block):
+    ``column_order``: the writer's preferred variable order (a list of variables; the NL format still puts the
+    nonlinear variables first, keeping this order within each group); None: the order of first appearance."""
+
+    def __init__(self, model: pe.Block, column_order: list | None = None):
         self.model = model
         self._writer = NLWriter()
         self._config = legacy_config(self._writer)
+        self._config.column_order = column_order
 
     def write_nl(self, path: str) -> NlFile:
         start = time.perf_counter()
