@@ -1,25 +1,28 @@
 """MUMPS's fill-reducing ordering and the NLP's variable order, on the chain of masses (issue 18, part 3).
 
-    python benchmarks/factorisation.py --metis PATH [--baseline PATH] [--sizes 5 10 20 40] [--repeats 3]
-                                       [--parts orders chain references] [--out comparisons/results]
+    python benchmarks/factorisation.py [--baseline PATH] [--metis PATH] [--openblas PATH] [--sizes 5 10 20 40]
+        [--repeats 3] [--parts orders chain references] [--orders BUILD:PIVOT ...] [--configs BUILD:PIVOT ...]
+        [--out comparisons/results]
 
-Two ipopt executables of ``scripts/provision_ipopt.sh``'s recipe 2 (Ipopt 3.11.9, MUMPS 5.7.3): ``--baseline``
-(default: the one pyomo_robocop finds; MUMPS with PORD only) and ``--metis`` (MUMPS with PORD and METIS).  On
-the chain of masses (:mod:`pyomo_robocop.testing.chain`, n masses, 4n + 2 states, T = 40, Radau K = 1) and the
-suite's reference cases:
+ipopt executables of ``scripts/provision_ipopt.sh``'s recipe 2 (Ipopt 3.11.9, MUMPS 5.7.3): ``--baseline``
+(default: the one pyomo_robocop finds; MUMPS with PORD only), ``--metis`` (MUMPS with PORD and METIS) and
+optionally ``--openblas`` (the METIS build run on OpenBLAS instead of Debian's reference BLAS, e.g. a wrapper
+setting ``LD_LIBRARY_PATH``; CasADi's Ipopt runs on OpenBLAS).  A configuration is ``BUILD:PIVOT``, an
+executable and a ``mumps_pivot_order``.  On the chain of masses (:mod:`pyomo_robocop.testing.chain`, n masses,
+4n + 2 states, T = 40, Radau K = 1) and the suite's reference cases:
 
 * ``orders`` — Ipopt's own CPU time per iteration without function evaluations ("Total CPU secs in IPOPT (w/o
-  function evaluations)" / iterations) on the same model, per executable × ``mumps_pivot_order`` (7 = MUMPS's
-  automatic choice, Ipopt's default; 0 AMD, 2 AMF, 4 PORD, 5 METIS, 6 QAMD) × variable order of the ``.nl``:
-  ``pyomo`` (the writer's order of first appearance, what the package writes) or ``element`` (element by
-  element as CasADi's ``w``: per element x, ẋ, y, u; the writer still puts nonlinear variables first) with
-  the linear rows per element too (``deriv`` and ``continuity`` of each element together; the nonlinear
-  ``dae`` rows come first in any ``.nl``).
-* ``chain`` — time to solution (transcribe + solve + result) of pyomo_robocop with each executable (and
-  ``--metis`` with ``--pivot`` if given) against CasADi's own Ipopt 3.14 / MUMPS 5.8 with METIS
+  function evaluations)" / iterations) on the same model, per configuration of ``--orders`` (pivot orders:
+  7 = MUMPS's automatic choice, Ipopt's default; 0 AMD, 2 AMF, 4 PORD, 5 METIS, 6 QAMD) × variable order of
+  the ``.nl``: ``pyomo`` (the writer's order of first appearance, what the package writes) or ``element``
+  (element by element as CasADi's ``w``: per element x, ẋ, y, u; the writer still puts the nonlinear
+  variables first), with the linear rows per element too (``deriv`` and ``continuity`` of each element
+  together; the nonlinear ``dae`` rows come first in any ``.nl``).
+* ``chain`` — time to solution (transcribe + solve + result) of pyomo_robocop in each configuration of
+  ``--configs`` against CasADi's own Ipopt 3.14 / MUMPS 5.8 with METIS
   (``comparisons/harness.py``: the same NLP), and Ipopt's own time per iteration of each.
 * ``references`` — status, iterations and objective of the pendulum, cart-pole, acrobot and the pushing
-  reference settings (the suite's Appendix A cases) per executable.
+  reference settings (the suite's Appendix A cases) per configuration of ``--configs``.
 
 Runs are interleaved (every configuration once per repeat, repeats outermost); medians over ``--repeats``.
 Writes ``factorisation_runs.csv`` (every run) and ``factorisation.md`` (the tables) to ``--out``.
@@ -41,14 +44,26 @@ import pyomo_robocop as prc
 from pyomo_robocop.solve.ipopt import run_ipopt
 from pyomo_robocop.solve.nl_source import PyomoNlWriter
 from pyomo_robocop.testing.chain import chain_ocp, chain_rates, chain_running_cost
-from pyomo_robocop.testing.smooth import Acrobot, CartPole, InvertedPendulum
+from pyomo_robocop.testing.smooth import Acrobot, CartPole, InvertedPendulum, Quadrotor
 
 harness = comparisons_harness()
 
 OPTIONS = {"linear_solver": "mumps", "tol": 1e-10}  # tight: both tools' objectives agree to ≤ 1e-9 rel
 PIVOTS = {7: "auto", 0: "AMD", 2: "AMF", 4: "PORD", 5: "METIS", 6: "QAMD"}
-BASELINE_PIVOTS = (7, 0, 2, 4, 6)  # 5 (METIS) needs the METIS build
-METIS_PIVOTS = (7, 5)  # the others run the same code in both builds
+# auto is AMF on every chain size here; 5 (METIS) needs the METIS build, the others run the same code in both
+ORDERS = ("baseline:7", "baseline:0", "baseline:4", "baseline:6", "metis:5")
+CONFIGS = ("baseline:7", "baseline:0", "metis:5")  # MUMPS's choice (before issue 18), AMD (the default since)
+
+
+def configurations(specs: list[str], exes: dict) -> list[tuple[str, object, dict]]:
+    """``BUILD:PIVOT`` → (label "BUILD, ORDER", executable, extra Ipopt options); a build not given is left out."""
+    out = []
+    for spec in specs:
+        build, pivot = spec.split(":")
+        if build not in exes:
+            continue
+        out.append((f"{build}, {PIVOTS[int(pivot)]}", exes[build], {"mumps_pivot_order": int(pivot)}))
+    return out
 
 
 # -- the chain ---------------------------------------------------------------------------------------------------
@@ -86,8 +101,8 @@ def element_order(tr) -> list:
     return columns
 
 
-def order_rows(exes: dict, sizes: list[int], repeats: int) -> list[dict]:
-    """Part ``orders``: one run per (repeat, n, layout, executable, pivot order), interleaved."""
+def order_rows(configs: list, sizes: list[int], repeats: int) -> list[dict]:
+    """Part ``orders``: one run per (repeat, n, layout, configuration), interleaved."""
     models = {}
     for n in sizes:
         for layout in ("pyomo", "element"):
@@ -97,34 +112,29 @@ def order_rows(exes: dict, sizes: list[int], repeats: int) -> list[dict]:
     rows = []
     for repeat in range(repeats):
         for (n, layout), (tr, source) in models.items():
-            for build, exe in exes.items():
-                for pivot in BASELINE_PIVOTS if build == "baseline" else METIS_PIVOTS:
-                    run = run_ipopt(tr.model, {**OPTIONS, "mumps_pivot_order": pivot}, exe, nl_source=source)
-                    run.restore_start()  # every run from the same guess
-                    rows.append(
-                        {
-                            "part": "orders",
-                            "case": f"chain n={n}",
-                            "layout": layout,
-                            "build": build,
-                            "pivot": PIVOTS[pivot],
-                            "repeat": repeat,
-                            "status": run.status,
-                            "iterations": run.iterations,
-                            "objective": run.objective,
-                            "ipopt_own_s": run.timing.get("ipopt_cpu"),
-                            "function_evaluations_s": run.timing.get("function_evaluations"),
-                        }
-                    )
-                    print(_line(rows[-1]), flush=True)
+            for label, exe, extra in configs:
+                run = run_ipopt(tr.model, {**OPTIONS, **extra}, exe, nl_source=source)
+                run.restore_start()  # every run from the same guess
+                rows.append(
+                    {
+                        "part": "orders",
+                        "case": f"chain n={n}",
+                        "layout": layout,
+                        "build": label,
+                        "repeat": repeat,
+                        "status": run.status,
+                        "iterations": run.iterations,
+                        "objective": run.objective,
+                        "ipopt_own_s": run.timing.get("ipopt_cpu"),
+                        "function_evaluations_s": run.timing.get("function_evaluations"),
+                    }
+                )
+                print(_line(rows[-1]), flush=True)
     return rows
 
 
-def chain_rows(exes: dict, sizes: list[int], repeats: int, pivot: int | None) -> list[dict]:
-    """Part ``chain``: time to solution, ours per executable against CasADi, interleaved per repeat."""
-    configs = [(build, exe, {}) for build, exe in exes.items()]
-    if pivot is not None and "metis" in exes:
-        configs.append((f"metis, {PIVOTS[pivot]}", exes["metis"], {"mumps_pivot_order": pivot}))
+def chain_rows(configs: list, sizes: list[int], repeats: int) -> list[dict]:
+    """Part ``chain``: time to solution, ours per configuration against CasADi, interleaved per repeat."""
     rows = []
     for repeat in range(repeats):
         for n in sizes:
@@ -154,7 +164,9 @@ def chain_rows(exes: dict, sizes: list[int], repeats: int, pivot: int | None) ->
 
 # -- the reference cases -----------------------------------------------------------------------------------------
 def reference_cases() -> dict[str, Callable]:
-    """Name → solve(executable, extra options) of the suite's Appendix A cases, as the tests solve them."""
+    """Name → solve(executable, extra options) of the suite's Appendix A cases, as the tests solve them (the
+    pushing reference through its δ loop, which keeps MUMPS's automatic ordering unless told), and a long
+    pendulum horizon."""
 
     def smooth(problem, ncp, options):
         def run(exe, extra):
@@ -170,14 +182,14 @@ def reference_cases() -> dict[str, Callable]:
         "pendulum": smooth(InvertedPendulum, 1, {}),
         "cart-pole": smooth(CartPole, 3, {}),
         "acrobot": smooth(Acrobot, 1, {"mu_strategy": "monotone", "max_iter": 1000}),
+        "quadrotor": smooth(Quadrotor, 1, {"mu_strategy": "monotone"}),
         "pushing (reference settings)": pushing,
+        # not a reference: a long horizon of a narrow problem (2 states), where AMF is at its best
+        "pendulum T=10000": smooth(lambda: InvertedPendulum(T=10000, dt=7.5 / 10000), 1, {}),
     }
 
 
-def reference_rows(exes: dict, pivot: int | None) -> list[dict]:
-    configs = [(build, exe, {}) for build, exe in exes.items()]
-    if pivot is not None and "metis" in exes:
-        configs.append((f"metis, {PIVOTS[pivot]}", exes["metis"], {"mumps_pivot_order": pivot}))
+def reference_rows(configs: list) -> list[dict]:
     rows = []
     for case, solve in reference_cases().items():
         for build, exe, extra in configs:
@@ -211,12 +223,12 @@ def _per_iteration_ms(group: pd.DataFrame) -> float:
 def orders_table(runs: pd.DataFrame) -> str:
     """Ipopt's own ms per iteration (median), per case × layout × build/pivot; iterations; objective."""
     rows = []
-    for (case, layout, build, pivot), g in runs.groupby(["case", "layout", "build", "pivot"], sort=False):
+    for (case, layout, build), g in runs.groupby(["case", "layout", "build"], sort=False):
         rows.append(
             {
                 "case": case,
                 "layout": layout,
-                "build, pivot order": f"{build}, {pivot}",
+                "build, pivot order": build,
                 "iterations": int(g["iterations"].iloc[0]),
                 "objective": f"{g['objective'].iloc[0]:.10g}",
                 "Ipopt own [ms/iteration]": f"{_per_iteration_ms(g):.1f}",
@@ -259,24 +271,29 @@ def references_table(runs: pd.DataFrame) -> str:
 
 def main(argv: list[str] | None = None) -> pd.DataFrame:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--metis", required=True, help="the ipopt built with MUMPS + METIS")
+    parser.add_argument("--metis", default=None, help="an ipopt built with MUMPS + METIS (build name 'metis')")
     parser.add_argument("--baseline", default=None, help="the PORD-only ipopt (default: the one found)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[5, 10, 20, 40])
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--pivot", type=int, default=None, help="also run --metis with this mumps_pivot_order")
+    parser.add_argument("--openblas", default=None, help="the METIS build on OpenBLAS (build name 'openblas')")
+    parser.add_argument("--orders", nargs="+", default=list(ORDERS), help="BUILD:PIVOT configurations of 'orders'")
+    parser.add_argument("--configs", nargs="+", default=list(CONFIGS), help="of 'chain' and 'references'")
     parser.add_argument("--parts", nargs="+", default=["orders", "chain", "references"])
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
-    exes = {"baseline": ipopt_at(args.baseline), "metis": ipopt_at(args.metis)}
+    exes = {"baseline": ipopt_at(args.baseline)}
+    for build in ("metis", "openblas"):
+        if getattr(args, build):
+            exes[build] = ipopt_at(getattr(args, build))
     for build, exe in exes.items():
         print(f"{build}: {exe.banner} at {exe.path}", flush=True)
     rows = []
     if "orders" in args.parts:
-        rows += order_rows(exes, args.sizes, args.repeats)
+        rows += order_rows(configurations(args.orders, exes), args.sizes, args.repeats)
     if "chain" in args.parts:
-        rows += chain_rows(exes, args.sizes, args.repeats, args.pivot)
+        rows += chain_rows(configurations(args.configs, exes), args.sizes, args.repeats)
     if "references" in args.parts:
-        rows += reference_rows(exes, args.pivot)
+        rows += reference_rows(configurations(args.configs, exes))
     runs = pd.DataFrame(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     runs.to_csv(args.out / "factorisation_runs.csv", index=False)

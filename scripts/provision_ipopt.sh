@@ -255,6 +255,14 @@ fetch_mumps_source() {
 # MPI library libmpiseq and the PORD ordering; Ipopt's default ordering
 # choice then picks AMF as with Debian's build) in the unpacked tree, whose
 # path is set in MUMPS_DIR.
+# Without METIS on purpose (issue 18): built with Debian's libmetis-dev
+# (ORDERINGSF = -Dpord -Dmetis, -lmetis; Debian ships no libmetis.a, so the
+# executable would need libmetis5 at run time), METIS ordered the chain of
+# masses no faster than AMD, PORD or QAMD, which every MUMPS has, and it
+# took the quadrotor reference from 21 to 43 iterations.  What costs time is
+# MUMPS's automatic choice, AMF, on wide element blocks: the package passes
+# mumps_pivot_order 0 (AMD) instead (pyomo_robocop/solve/trajectory.py;
+# benchmarks/factorisation.py, comparisons/results/factorisation.md).
 build_mumps() {
     MUMPS_DIR=$(find "$MUMPS_SRC" -mindepth 1 -maxdepth 1 -type d -name 'MUMPS_*' | head -1)
     [[ -n $MUMPS_DIR ]] || return 1

@@ -8,6 +8,7 @@ whose objectives then agree to ~1e-12 relative (measured), asserted at 1e-9 as i
 from __future__ import annotations
 
 import runpy
+import shutil
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -78,3 +79,17 @@ def test_same_optimum_as_casadi(ipopt):
     assert harness.nl_sizes(factory) == harness.casadi_sizes(
         factory, residual, lambda x, u: chain_running_cost(x, u, n)
     )
+
+
+@pytest.mark.parametrize("given,written", [({}, "0"), ({"mumps_pivot_order": 6}, "6")])
+def test_solve_orders_by_amd_unless_told(ipopt, given, written):
+    # MUMPS's automatic choice (AMF) is 2-25x slower per iteration on the chain of 20-40 masses
+    # (benchmarks/factorisation.py): prc.solve asks for AMD unless the options name an ordering
+    import pyomo_robocop as prc
+
+    tr = prc.transcribe(chain_ocp(1, T=4, tf=0.4).problem(), scheme="radau", ncp=1)
+    res = prc.solve(tr, given, keepfiles=True)
+    lines = (Path(res.info["files"]) / "ipopt.opt").read_text().splitlines()
+    shutil.rmtree(res.info["files"])
+    assert res.status == "optimal"
+    assert f"mumps_pivot_order {written}" in lines

@@ -13,7 +13,11 @@ from pyomo_robocop.solve.nl_source import NlSource
 from pyomo_robocop.solve.warm_start import has_suffixes, read_multipliers
 from pyomo_robocop.transform.complementarity import get_relaxation, measure
 
-DEFAULT_OPTIONS = {"tol": 1e-6}  # the reference mains' setting (spec §3.4)
+# tol: the reference mains' setting (spec §3.4).  mumps_pivot_order 0 (AMD): MUMPS's automatic choice (7, Ipopt's
+# default) orders Ipopt's KKT systems by its constrained AMF, which on wide element blocks (the chain of masses,
+# 20-40 masses) costs 2-25x Ipopt's time per iteration and up to twice the iterations; AMD keeps the reference
+# cases' paths and times (benchmarks/factorisation.py, comparisons/results/factorisation.md)
+DEFAULT_OPTIONS = {"tol": 1e-6, "mumps_pivot_order": 0}
 RESIDUAL_TOL = 1e-8  # complementarity residual below which a relaxed solve counts as solved (as solve_mpcc)
 
 
