@@ -26,11 +26,34 @@ executable and a ``mumps_pivot_order``.  On the chain of masses (:mod:`pyomo_rob
 
 Runs are interleaved (every configuration once per repeat, repeats outermost); medians over ``--repeats``.
 Writes ``factorisation_runs.csv`` (every run) and ``factorisation.md`` (the tables) to ``--out``.
+
+Measured (2026-12-18, this 2-vCPU VM shared with three other agents, load ≈ 4: noisy; 2 repeats here, plus
+two earlier partial runs; ``comparisons/results/factorisation.md``):
+
+* MUMPS's automatic choice (7) behaves exactly as AMF (2) on every chain size and in both builds (same
+  iterations, same times): MUMPS 5.7 takes AMF for a symmetric indefinite matrix under its constrained
+  ordering (``dana_aux.F``), whatever the size and the orderings linked in, so linking METIS changes nothing
+  by default.  AMF is fine up to 10 masses and costs 2× Ipopt's time per iteration at 20 masses and ~9× at
+  40, where it also doubles the iterations (23 instead of 11).  AMD, QAMD, PORD and METIS are equal within
+  the noise on the chain; on the quadrotor reference METIS changes the path (43 iterations instead of 21,
+  3× the time), on the acrobot 350 instead of 265; AMD keeps every reference path but costs 10-35 % more
+  Ipopt time than AMF on the narrow problems (2-12 states; pendulum T = 10000: 4.2 s against 3.1 s).
+  Hence ``prc.solve`` passes ``mumps_pivot_order 0`` (AMD) from 128 variables per point on
+  (``pyomo_robocop.solve.trajectory.WIDE_POINT``; the chain of 10 masses has 86, of 20 masses 166) and
+  leaves MUMPS's choice below, and the build stays without METIS.
+* With AMD the 20-mass chain solves in 0.69× CasADi's time to solution (Ipopt's own time per iteration
+  0.67×: CasADi's Ipopt 3.14 / MUMPS 5.8.2 is slower here), the 40-mass chain in 0.35×; with MUMPS's
+  choice they took 1.13× and 3.5×.  Objectives equal CasADi's to ≤ 1e-11 relative.
+* The element-by-element order changes nothing beyond the noise (it is not kept).
+* OpenBLAS (CasADi's BLAS) takes a further 35-50 % off Ipopt's own time from 10 masses on, but it moves the
+  pushing reference to another path (416 iterations, J = 10.6087 instead of 155 and 10.5965) and the
+  acrobot to 287 iterations: not adopted.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 from collections.abc import Callable
@@ -299,7 +322,8 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     runs.to_csv(args.out / "factorisation_runs.csv", index=False)
     text = [
         f"# MUMPS orderings and variable order (benchmarks/factorisation.py)\n\nMachine: {platform.node()}, "
-        f"{platform.processor() or platform.machine()}; medians of {args.repeats} interleaved repeats.\n"
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs (shared with other jobs: noisy); "
+        f"medians of {args.repeats} interleaved repeats.\n"
     ]
     titles = {"orders": "Ipopt's own time per iteration", "chain": "Chain: time to solution against CasADi"}
     tables = {"orders": orders_table, "chain": chain_table, "references": references_table}

@@ -260,8 +260,8 @@ fetch_mumps_source() {
 # executable would need libmetis5 at run time), METIS ordered the chain of
 # masses no faster than AMD, PORD or QAMD, which every MUMPS has, and it
 # took the quadrotor reference from 21 to 43 iterations.  What costs time is
-# MUMPS's automatic choice, AMF, on wide element blocks: the package passes
-# mumps_pivot_order 0 (AMD) instead (pyomo_robocop/solve/trajectory.py;
+# MUMPS's automatic choice, AMF, on wide element blocks: for those the
+# package passes mumps_pivot_order 0 (AMD) (pyomo_robocop/solve/trajectory.py;
 # benchmarks/factorisation.py, comparisons/results/factorisation.md).
 build_mumps() {
     MUMPS_DIR=$(find "$MUMPS_SRC" -mindepth 1 -maxdepth 1 -type d -name 'MUMPS_*' | head -1)

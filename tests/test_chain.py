@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from pyomo_robocop.solve.trajectory import WIDE_POINT
 from pyomo_robocop.testing.chain import (
     GRAVITY,
     STRING_LENGTH,
@@ -81,15 +82,22 @@ def test_same_optimum_as_casadi(ipopt):
     )
 
 
-@pytest.mark.parametrize("given,written", [({}, "0"), ({"mumps_pivot_order": 6}, "6")])
-def test_solve_orders_by_amd_unless_told(ipopt, given, written):
-    # MUMPS's automatic choice (AMF) is 2-25x slower per iteration on the chain of 20-40 masses
-    # (benchmarks/factorisation.py): prc.solve asks for AMD unless the options name an ordering
+@pytest.mark.parametrize(
+    "masses,given,written",
+    [(31, {}, "0"), (31, {"mumps_pivot_order": 6}, "6"), (1, {}, None)],
+    ids=["wide: AMD", "wide, told: as told", "narrow: MUMPS's choice"],
+)
+def test_solve_orders_wide_points_by_amd(ipopt, masses, given, written):
+    # MUMPS's automatic choice (AMF) is 2-12x slower per iteration on the chain of 20-40 masses
+    # (benchmarks/factorisation.py): prc.solve asks for AMD from WIDE_POINT variables per point on (31 masses:
+    # 126 states, [x, ẋ, u] = 254 ≥ 128; 1 mass: 14), unless the options name an ordering
     import pyomo_robocop as prc
 
-    tr = prc.transcribe(chain_ocp(1, T=4, tf=0.4).problem(), scheme="radau", ncp=1)
+    tr = prc.transcribe(chain_ocp(masses, T=2, tf=0.2).problem(), scheme="radau", ncp=1)
+    assert (tr.sizes.n_var >= WIDE_POINT) == (masses > 1)
     res = prc.solve(tr, given, keepfiles=True)
     lines = (Path(res.info["files"]) / "ipopt.opt").read_text().splitlines()
     shutil.rmtree(res.info["files"])
     assert res.status == "optimal"
-    assert f"mumps_pivot_order {written}" in lines
+    orders = [line for line in lines if line.startswith("mumps_pivot_order")]
+    assert orders == ([] if written is None else [f"mumps_pivot_order {written}"])

@@ -147,7 +147,9 @@ class PyomoNlWriter:
     """The default NL source: Pyomo's writer, as SolverFactory('ipopt') calls it, for every solve.
 
     ``column_order``: the writer's preferred variable order (a list of variables; the NL format still puts the
-    nonlinear variables first, keeping this order within each group); None: the order of first appearance."""
+    nonlinear variables first, keeping this order within each group); None (the default, as SolverFactory): the
+    order of first appearance.  An element-by-element order as CasADi's did not change Ipopt's time per
+    iteration beyond noise (``benchmarks/factorisation.py``), so the package keeps the default."""
 
     def __init__(self, model: pe.Block, column_order: list | None = None):
         self.model = model

@@ -13,12 +13,19 @@ from pyomo_robocop.solve.nl_source import NlSource
 from pyomo_robocop.solve.warm_start import has_suffixes, read_multipliers
 from pyomo_robocop.transform.complementarity import get_relaxation, measure
 
-# tol: the reference mains' setting (spec §3.4).  mumps_pivot_order 0 (AMD): MUMPS's automatic choice (7, Ipopt's
-# default) orders Ipopt's KKT systems by its constrained AMF, which on wide element blocks (the chain of masses,
-# 20-40 masses) costs 2-25x Ipopt's time per iteration and up to twice the iterations; AMD keeps the reference
-# cases' paths and times (benchmarks/factorisation.py, comparisons/results/factorisation.md)
-DEFAULT_OPTIONS = {"tol": 1e-6, "mumps_pivot_order": 0}
+DEFAULT_OPTIONS = {"tol": 1e-6}  # the reference mains' setting (spec §3.4)
+# MUMPS's automatic ordering (mumps_pivot_order 7, Ipopt's default) is its constrained AMF: the fastest on narrow
+# problems (2-12 states), but from ~128 variables per point ([x, ẋ, y, u]) on it costs 2-12x Ipopt's time per
+# iteration and up to twice the iterations (the chain of 20-40 masses); AMD there is as fast as METIS or PORD
+# and keeps the reference cases' paths (benchmarks/factorisation.py, comparisons/results/factorisation.md)
+WIDE_POINT = 128
 RESIDUAL_TOL = 1e-8  # complementarity residual below which a relaxed solve counts as solved (as solve_mpcc)
+
+
+def mumps_ordering(tr: Transcription) -> dict[str, int]:
+    """``{"mumps_pivot_order": 0}`` (AMD) for a transcription with at least :data:`WIDE_POINT` variables per
+    point, else ``{}`` (MUMPS's own choice)."""
+    return {"mumps_pivot_order": 0} if tr.sizes.n_var >= WIDE_POINT else {}
 
 
 def solve(
@@ -30,7 +37,8 @@ def solve(
     keepfiles: bool = False,
     nl_source: NlSource | None = None,
 ) -> Result:
-    """Solve ``tr.model`` with the ipopt executable; Ipopt ``options`` override ``DEFAULT_OPTIONS``.
+    """Solve ``tr.model`` with the ipopt executable; Ipopt ``options`` override ``DEFAULT_OPTIONS`` and
+    :func:`mumps_ordering`'s.
 
     ``time_limit``: seconds of wall time after which the ipopt process is killed (status ``time_limit``; Ipopt
     gets most of it as its own limit, so that it normally stops first and returns its last iterate);
@@ -42,7 +50,7 @@ def solve(
     """
     run = run_ipopt(
         tr.model,
-        {**DEFAULT_OPTIONS, **(options or {})},
+        {**DEFAULT_OPTIONS, **mumps_ordering(tr), **(options or {})},
         executable,
         time_limit=time_limit,
         keepfiles=keepfiles,
