@@ -30,6 +30,17 @@ def load_sol_results(model: Any, results: Any, symbol_map: Any) -> None:
     model.solutions.load_from(results)
 
 
+def component_map(keys: list, values: list) -> Any:
+    """A ``ComponentMap`` of ``keys`` → ``values`` filled in one go (its item-by-item ``update`` costs a few µs
+    per key: a run's start point, taken at every solve, has one per variable)."""
+    from pyomo.common.collections import ComponentMap
+    from pyomo.common.collections.component_map import hasher
+
+    out = ComponentMap()
+    out._dict = {hasher[k.__class__](k): (k, v) for k, v in zip(keys, values)}
+    return out
+
+
 def ampl_repn_visitor(export_defined_variables: bool, sorter: Any) -> Any:
     """A fresh ``AMPLRepnVisitor`` as the NL writer makes one (its constructor takes the writer's private state
     positionally: subexpression cache, external functions, var map, used named expressions, symbolic labels)."""

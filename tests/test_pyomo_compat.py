@@ -125,3 +125,21 @@ def test_external_call_target_is_the_called_component_library_and_function():
     m.f = pe.ExternalFunction(library="/nonexistent/robocop_test.so", function="robocop_f")
     fcn, library, function = compat.external_call_target(m.f(m.x, 2.0))
     assert fcn is m.f and library == "/nonexistent/robocop_test.so" and function == "robocop_f"
+
+
+def test_component_map_equals_one_filled_item_by_item():
+    import pyomo.environ as pe
+    from pyomo.common.collections import ComponentMap
+
+    from pyomo_robocop._pyomo_compat import component_map
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(5), initialize=lambda m, i: 0.5 * i)
+    m.y = pe.Var()
+    keys = [*m.x.values(), m.y]
+    values = [v.value for v in keys]
+    fast, slow = component_map(keys, values), ComponentMap(zip(keys, values))
+    assert list(fast.items()) == list(slow.items()) and len(fast) == 6
+    assert fast[m.x[3]] == 1.5 and fast[m.y] is None and m.y in fast and m.x[4] in fast
+    fast[m.y] = 2.0  # still an ordinary ComponentMap
+    assert fast[m.y] == 2.0 and len(fast) == 6

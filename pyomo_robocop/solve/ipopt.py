@@ -26,6 +26,7 @@ from pyomo.common.collections import ComponentMap
 from pyomo.mpec import Complementarity
 from pyomo.solvers.amplfunc_merge import amplfunc_merge
 
+from pyomo_robocop._pyomo_compat import component_map
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.nl_source import NlFile, NlSource, PyomoNlWriter, SolReadError, load_sol
@@ -227,7 +228,7 @@ def _run_once(
     run = None
     try:
         nl, arguments = _write_files(source, workdir, checked)
-        begin = ComponentMap((v, v.value) for v in nl.variables)
+        begin = component_map(nl.variables, [v.value for v in nl.variables])
         cmd = [exe.path, os.path.join(workdir, "model.nl"), "-AMPL", *arguments]
         log = os.path.join(workdir, "ipopt.log")
         outcome = run_process(cmd, workdir, child_environment(env, nl, arguments), log, time_limit)

@@ -52,7 +52,7 @@ from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
-from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map
+from pyomo_robocop._pyomo_compat import ampl_repn_visitor, component_map, nl_symbol_map
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, child_environment, run_ipopt
 from pyomo_robocop.solve.live import ModelOrder, as_bound, no_value, run_from_reply
@@ -367,7 +367,7 @@ class NlCache:
             self.close()
             return None
         c = self._cached
-        begin = ComponentMap((v, v.value) for v in c["variables"])
+        begin = component_map(c["variables"], [v.value for v in c["variables"]])
         prepared = time.perf_counter() - start
         live = self._server
         reply = live.solve(options_file_text(options), x0, bounds, starts, time_limit)
