@@ -54,3 +54,16 @@ def ipopt_at(path: str | Path | None) -> IpoptExecutable:
         return prc.find_ipopt()
     with mock.patch.dict(os.environ, {ENV_VAR: str(Path(path).resolve())}):
         return prc.find_ipopt()
+
+
+def run_numbers(run) -> dict:
+    """A ``comparisons/harness.py`` ``Run`` as a table row: status, objective, iterations, Ipopt's own seconds,
+    its function evaluations and the time to solution."""
+    return {
+        "status": run.status,
+        "objective": run.objective,
+        "iterations": run.iterations,
+        "ipopt_s": run.ipopt,
+        "function_evaluations_s": run.function_evaluations,
+        "total_s": run.total,
+    }

@@ -35,7 +35,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pyomo.environ as pe  # noqa: E402
-from common import RESULTS, comparisons_harness, md_table  # noqa: E402
+from common import RESULTS, comparisons_harness, md_table, run_numbers  # noqa: E402
 from pyomo.common.numeric_types import native_numeric_types  # noqa: E402
 from pyomo.repn.standard_repn import generate_standard_repn  # noqa: E402
 
@@ -262,15 +262,7 @@ def run_ours(factory, options, mode):
 
 
 def run_casadi(harness, factory, residual, running_cost, options):
-    run = harness.run_casadi(factory, residual, running_cost, options)
-    return {
-        "status": run.status,
-        "objective": run.objective,
-        "iterations": run.iterations,
-        "ipopt_s": run.ipopt,
-        "function_evaluations_s": run.function_evaluations,
-        "total_s": run.total,
-    }
+    return run_numbers(harness.run_casadi(factory, residual, running_cost, options))
 
 
 def acrobot_case():

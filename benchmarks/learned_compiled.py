@@ -33,7 +33,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import pyomo.environ as pe  # noqa: E402
-from common import RESULTS, ROOT, comparisons_harness, md_table  # noqa: E402
+from common import RESULTS, ROOT, comparisons_harness, md_table, run_numbers  # noqa: E402
 
 import pyomo_robocop as prc  # noqa: E402
 from pyomo_robocop.learned import DenseNetwork, network_expressions  # noqa: E402
@@ -87,17 +87,7 @@ def maze_casadi(problem: MazeGP):
 
 
 def _row(case, route, run, round_):
-    return {
-        "case": case,
-        "route": route,
-        "round": round_,
-        "status": run.status,
-        "objective": run.objective,
-        "iterations": run.iterations,
-        "ipopt_s": run.ipopt,
-        "function_evaluations_s": run.function_evaluations,
-        "total_s": run.total,
-    }
+    return {"case": case, "route": route, "round": round_, **run_numbers(run)}
 
 
 def maze_harness(repeats: int) -> list[dict]:

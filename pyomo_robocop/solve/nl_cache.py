@@ -361,13 +361,14 @@ class NlCache:
                 self.last_write = "live"
             else:
                 self._start_server(server, child)
-            x0, bounds, starts = self._value_arrays()
+            values = [v.value for v in self._cached["variables"]]
+            x0, bounds, starts = self._value_arrays(values)
         except Changed as why:
             self.last_reason = f"not solved live: {why}"
             self.close()
             return None
         c = self._cached
-        begin = component_map(c["variables"], [v.value for v in c["variables"]])
+        begin = component_map(c["variables"], values)
         prepared = time.perf_counter() - start
         live = self._server
         reply = live.solve(options_file_text(options), x0, bounds, starts, time_limit)
@@ -414,21 +415,22 @@ class NlCache:
         live.n, live.m = len(self._cached["variables"]), len(self._cached["rows"])
         m = self.model
         self._order = ModelOrder(
-            list(m.component_data_objects(pe.Var, descend_into=True)),
+            self._model_vars,  # listed by this write's fingerprint
             list(m.component_data_objects(pe.Constraint, active=True, descend_into=True)),
             self._cached["variables"],
             self._cached["rows"],
         )
         self._server, self._server_env = live, child
 
-    def _value_arrays(self) -> tuple[np.ndarray, tuple, tuple]:
+    def _value_arrays(self, values: list) -> tuple[np.ndarray, tuple, tuple]:
         """The values the file route writes into the ``x``, ``b``, ``r``, ``d`` and ``S`` segments, as arrays:
         (x0, (xl, xu, gl, gu), (row duals, zL, zU)) — NaN for a missing start, ±inf for a missing bound, a
-        missing bound multiplier 0 (as ASL fills a suffix), a start not given at all None."""
+        missing bound multiplier 0 (as ASL fills a suffix), a start not given at all None.  ``values``: the
+        variables' current values in the file's order."""
         c = self._cached
         variables = c["variables"]
         n, m = len(variables), len(c["rows"])
-        x0 = np.fromiter((no_value(v.value) for v in variables), float, n)
+        x0 = np.fromiter((no_value(value) for value in values), float, n)
         bounds = [v.bounds for v in variables]
         xl = np.fromiter((as_bound(b[0], -math.inf) for b in bounds), float, n)
         xu = np.fromiter((as_bound(b[1], math.inf) for b in bounds), float, n)
