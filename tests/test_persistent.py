@@ -2,7 +2,8 @@
 
 The persistent route must run *the same solves* as the file route: the driver receives exactly the numbers the
 ``.nl`` file's value segments would hold and returns exactly the ``.sol`` file's, so per step the statuses and
-iteration counts are equal and the objectives equal to 1e-10 relative (they come out identical).  Around that:
+iteration counts are equal, the points bit for bit, and the objectives to 1e-12 relative (the live route takes
+Ipopt's own value at the point, the file route evaluates the objective in Python: rounding apart).  Around that:
 the process dies and comes back, a time limit kills it, threads never share a request, a change of structure
 starts a new process on a new file, and an executable without the driver keeps using files.
 """
@@ -70,6 +71,13 @@ def test_a_live_solve_loads_what_the_sol_file_holds(server, ipopt, objective):
         files = run_ipopt(b, {"tol": 1e-8, "warm_start_init_point": "yes"}, ipopt)
         assert live.nl_write == ("full" if delta == 1.0 else "live"), cache.last_reason
         assert loaded(live, a) == loaded(files, b)
+        if objective == "none":
+            assert live.objective is files.objective is None
+        else:  # Ipopt's own value (AMPL's sign undone for the maximisation) is Pyomo's evaluation at the point
+            assert live.objective == pytest.approx(
+                pe.value(next(a.component_data_objects(pe.Objective, active=True))), rel=1e-12
+            )
+            assert live.objective == pytest.approx(files.objective, rel=1e-12, abs=0)
         assert live.log.count("EXIT:") == 1 and "Optimal Solution Found" in live.message
     assert cache._server.starts == 1 and cache._server.replies == 3
     cache.close()
@@ -80,7 +88,7 @@ def test_the_delta_loop_runs_the_same_solves_live(name, server, ipopt):
     live = solve_mpcc(PROBLEMS[name].build(), executable=ipopt)
     files = solve_mpcc(PROBLEMS[name].build(), executable=ipopt, persistent=False)
     assert live.trace[TRACE_KEYS].equals(files.trace[TRACE_KEYS])
-    assert list(live.trace["objective"]) == list(files.trace["objective"])
+    np.testing.assert_allclose(live.trace["objective"], files.trace["objective"], rtol=1e-12, atol=0)
     relaxed = live.trace[live.trace["kind"] == "relaxed"]
     assert list(relaxed["nl_write"]) == ["full"] + ["live"] * (len(relaxed) - 1)
     assert set(files.trace[files.trace["kind"] == "relaxed"]["nl_write"][1:]) == {"cached"}
@@ -97,7 +105,7 @@ def test_resolves_are_live_and_equal_to_the_file_route(server):
             s.set_initial_state([theta0, 0.0])
         a, b = live.solve(), files.solve()
         assert (a.status, a.iterations) == (b.status, b.iterations) == ("optimal", a.iterations)
-        assert a.objective == b.objective
+        assert a.objective == pytest.approx(b.objective, rel=1e-12, abs=0)
         np.testing.assert_array_equal(a.states.to_numpy(), b.states.to_numpy())
     assert live.nl_writes == {"full": 1, "live": 2} and files.nl_writes == {"full": 1, "cached": 2}
     live.close()
@@ -263,7 +271,8 @@ def test_a_model_with_shared_entries_is_solved_live(server, ipopt):
     (a1, a2), (b1, b2) = runs
     assert (a1.nl_write, a2.nl_write, b2.nl_write) == ("full", "live", "cached")
     for a, b in ((a1, b1), (a2, b2)):
-        assert (a.status, a.iterations, a.objective) == (b.status, b.iterations, b.objective)
+        assert (a.status, a.iterations) == (b.status, b.iterations)
+        assert a.objective == pytest.approx(b.objective, rel=1e-12, abs=0)
 
 
 def test_the_multipliers_a_live_resolve_keeps_are_the_file_routes(server):
@@ -286,11 +295,8 @@ def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server
         for s in (live, files):
             s.set_initial_state([x0])
         a, b = live.solve(), files.solve()
-        assert (a.status, a.iterations, a.objective) == (
-            b.status,
-            b.iterations,
-            b.objective,
-        ) and a.status == "optimal"
+        assert (a.status, a.iterations) == (b.status, b.iterations) and a.status == "optimal"
+        assert a.objective == pytest.approx(b.objective, rel=1e-12, abs=0)
     assert live.nl_writes["live"] > 0 and "live" not in files.nl_writes
     # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
     assert live.nl_writes["full"] == 2 and live._cache._server.starts == 1

@@ -112,3 +112,26 @@ def test_the_resolver_checks_what_it_is_given():
         prc.Resolver(prc.transcribe(InvertedPendulum(T=5)), rule="linear")
     with pytest.raises(TypeError, match=r"OCP.solver\(\) got unexpected keyword argument\(s\) 'warm'"):
         _pendulum(T=5).solver(warm=True)
+
+
+def test_a_result_keeps_its_own_solution_after_later_solves():
+    """A result's tables are made when first read, from the values taken at its solve: a later re-solve of the
+    same model does not change them, and a result pickles with its tables."""
+    import pickle
+
+    solver = vbp_ocp(T=10).solver(progress=False)
+    first = solver.solve()
+    model_values = [v.value for v in solver.model.component_data_objects(pe.Var)]
+    solver.set_initial_state([0.8])
+    second = solver.solve()
+    assert first.states["x"].iloc[0] == 1.0 and second.states["x"].iloc[0] == 0.8
+    assert not np.allclose(first.controls.to_numpy(), second.controls.to_numpy())
+    assert [v.value for v in solver.model.component_data_objects(pe.Var)] != model_values
+    table = first.complementarity
+    assert list(table.columns) == ["pair", "a", "b", "product", "min", "element", "point"]
+    assert (table["product"] - table["a"] * table["b"]).abs().max() == 0.0
+    assert table["min"].abs().max() < 1e-6  # optimal: every pair complementary
+    smooth = _pendulum(T=10).solve()
+    copy = pickle.loads(pickle.dumps(smooth))
+    for name in ("states", "derivatives", "algebraic", "controls", "parameters"):
+        assert getattr(copy, name).equals(getattr(smooth, name)), name

@@ -8,12 +8,12 @@ their minimum.  At an exact solution ``min`` is 0 at every row; ``product`` is w
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
-import pyomo.environ as pe
 
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.results.figures import finish, pyplot
@@ -25,27 +25,61 @@ class NoPairsError(RobocopError, ValueError):
     """A complementarity view asked of a result without pairs."""
 
 
-def complementarity_frame(tr: Any, names: dict[str, list[str]]) -> pd.DataFrame | None:
-    """The pairs of ``tr`` (a solved transcription) as a long table indexed by time; None without pairs."""
+@dataclass(frozen=True)
+class PairLayout:
+    """Where a transcription's pairs are (what :func:`pairs_table` needs besides the values; no model in it):
+    ``pairs`` (first, flag1, second, flag2) as the problem declares them, the algebraic variables' declared
+    bounds ``lower``/``upper`` at each collocation point (rows), and the points' ``times``, ``element``, ``k``."""
+
+    pairs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    lower: np.ndarray
+    upper: np.ndarray
+    times: np.ndarray
+    element: np.ndarray
+    k: np.ndarray
+
+
+def pair_layout(tr: Any) -> PairLayout | None:
+    """The :class:`PairLayout` of ``tr`` (a transcription); None without pairs."""
     pairs = tr.data.complementarity
     if pairs is None or not len(pairs[0]):
         return None
-    first, flag1, second, flag2 = pairs
+    col0 = 2 * tr.sizes.n_d  # y's first column in the [x, xdot, y, u] bounds
+    colloc = tr.collocation_points
+    element = np.array([pt.element for pt in colloc], dtype=np.int64)
+    return PairLayout(
+        tuple(np.asarray(part) for part in pairs),
+        np.asarray(tr.data.lb, dtype=float)[element, col0:],
+        np.asarray(tr.data.ub, dtype=float)[element, col0:],
+        np.array([tr.collocation_time(pt) for pt in colloc], dtype=float),
+        element,
+        np.array([pt.k for pt in colloc], dtype=np.int64),
+    )
+
+
+def pairs_table(layout: PairLayout, names: dict[str, list[str]], y: np.ndarray) -> pd.DataFrame:
+    """The pairs as a long table indexed by time, from the algebraic variables' values ``y`` (one row per
+    collocation point): per point, one row per pair, its sides measured from the bounds their flags name."""
+    first, flag1, second, flag2 = layout.pairs
     y_names = names["y"]
     labels = [f"{y_names[i]} ⊥ {y_names[j]}" for i, j in zip(first, second)]
     labels = [f"{label} #{n}" if labels.count(label) > 1 else label for n, label in enumerate(labels)]
-    col0 = 2 * tr.sizes.n_d  # y's first column in the [x, xdot, y, u] bounds
-    rows, times = [], []
-    for pt in tr.collocation_points:
-        y = [float(pe.value(v, exception=False)) for v in tr.point_vars(pt)[2]]
-        lb, ub = tr.data.lb[pt.element, col0:], tr.data.ub[pt.element, col0:]
-        for label, i, fi, j, fj in zip(labels, first, flag1, second, flag2):
-            a = ub[i] - y[i] if fi else y[i] - lb[i]
-            b = ub[j] - y[j] if fj else y[j] - lb[j]
-            rows.append((label, a, b, a * b, min(a, b), pt.element, pt.k))
-            times.append(tr.collocation_time(pt))
-    df = pd.DataFrame(rows, columns=COLUMNS, index=pd.Index(np.asarray(times, dtype=float), name="time"))
-    return df.astype({"a": float, "b": float, "product": float, "min": float, "element": int, "point": int})
+
+    def side(index: np.ndarray, flag: np.ndarray) -> np.ndarray:
+        return np.where(flag != 0, layout.upper[:, index] - y[:, index], y[:, index] - layout.lower[:, index])
+
+    a, b = side(first, flag1).reshape(-1), side(second, flag2).reshape(-1)
+    n = len(labels)
+    data = {
+        "pair": np.tile(np.array(labels, dtype=object), len(layout.times)),
+        "a": a,
+        "b": b,
+        "product": a * b,
+        "min": np.minimum(a, b),
+        "element": np.repeat(layout.element, n),
+        "point": np.repeat(layout.k, n),
+    }
+    return pd.DataFrame(data, columns=COLUMNS, index=pd.Index(np.repeat(layout.times, n), name="time"))
 
 
 def plot_complementarity(table: pd.DataFrame | None, path: str | Path | None = None, title: str | None = None):

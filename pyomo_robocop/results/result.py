@@ -12,7 +12,7 @@ import pandas as pd
 import pyomo.environ as pe
 
 from pyomo_robocop.results.codec import decode, encode
-from pyomo_robocop.results.complementarity import complementarity_frame, plot_complementarity
+from pyomo_robocop.results.complementarity import pair_layout, pairs_table, plot_complementarity
 from pyomo_robocop.results.figures import finish, pyplot
 
 
@@ -33,6 +33,7 @@ class Result:
                  :class:`~pyomo_robocop.OCP` or by a class's ``get_names()`` (:mod:`pyomo_robocop.problem`),
                  else ``x0 …``, ``y0 …``, ``u0 …`` (parameters ``p0 …``); derivative columns are ``"d" + name``.
                  Slacks the package added for path inequalities are in ``info["slacks"]``, not ``algebraic``.
+    (A solved model's result takes its values at the solve and makes these tables when first read.)
     ``complementarity`` for problems with pairs, one row per pair and collocation point (index ``time``):
                  ``pair`` (``"a ⊥ b"`` in the names above), the sides ``a`` and ``b`` measured from their bounds,
                  ``product``, ``min``, ``element``, ``point`` (:mod:`pyomo_robocop.results.complementarity`);
@@ -52,6 +53,19 @@ class Result:
     info: dict[str, Any] = field(default_factory=dict)
     names: dict[str, list[str]] = field(default_factory=dict)
     complementarity: pd.DataFrame | None = None
+
+    def __getattribute__(self, name: str) -> Any:
+        value = object.__getattribute__(self, name)
+        if value.__class__ is Deferred:  # made on first reading, then kept
+            value = value.value()
+            object.__setattr__(self, name, value)
+        return value
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
     @property
     def success(self) -> bool:
@@ -89,43 +103,45 @@ class Result:
         timing: dict[str, float],
         info: dict[str, Any] | None = None,
     ) -> Result:
-        """Read the trajectories out of a solved :class:`~pyomo_robocop.model.transcription.Transcription`."""
+        """Read the trajectories out of a solved :class:`~pyomo_robocop.model.transcription.Transcription`.
+
+        The values are taken now (the model may be solved again later); the DataFrames are made from them the
+        first time they are read (:class:`Deferred`), so a re-solve whose caller reads one control pays for
+        neither pandas nor the frames it does not read."""
         b, s = tr.block, tr.sizes
         names = getattr(tr.data, "names", None) or {k: [f"{k}{i}" for i in range(n)] for k, n in _sizes(s)}
-
-        def frame(points, times, columns, labels):
-            values = np.array([[_value(v) for v in cols] for cols in columns], dtype=float)
-            values = values.reshape(len(points), len(labels))
-            data = {label: values[:, j] for j, label in enumerate(labels)}
-            data["element"] = np.array([pt.element for pt in points], dtype=np.int64)
-            data["point"] = np.array([pt.k for pt in points], dtype=np.int64)
-            return pd.DataFrame(data, index=pd.Index(times, name="time"))
-
         colloc = tr.collocation_points
-        ctimes = [tr.collocation_time(pt) for pt in colloc]
+        at_colloc = _places(colloc, [tr.collocation_time(pt) for pt in colloc])
         parts = [tr.point_vars(pt) for pt in colloc]
-        params = pd.Series([pe.value(b.p[i]) for i in range(s.n_p)], index=names["p"], dtype=float)
-        algebraic = frame(colloc, ctimes, [p[2] for p in parts], names["y"])
+        y = _values([p[2] for p in parts], s.n_a)
+        params = np.array([pe.value(b.p[i]) for i in range(s.n_p)], dtype=float)
+        algebraic = Deferred(_frame, y, at_colloc, names["y"])
         info = dict(info or {})
         slacks = list(names.get("slacks", []))
         if slacks:
             # the package's own slacks of path inequalities are not the user's algebraic variables
-            info["slacks"] = algebraic[[*slacks, "element", "point"]].copy()
-            algebraic = algebraic.drop(columns=slacks)
+            frame = algebraic.value()
+            info["slacks"] = frame[[*slacks, "element", "point"]].copy()
+            algebraic = frame.drop(columns=slacks)
         return cls(
             status,
             message,
             objective,
             iterations,
-            frame(tr.points, [pt.time for pt in tr.points], [tr.state_vars(pt) for pt in tr.points], names["x"]),
-            frame(colloc, ctimes, [p[1] for p in parts], [f"d{name}" for name in names["x"]]),
+            Deferred(
+                _frame,
+                _values([tr.state_vars(pt) for pt in tr.points], s.n_d),
+                _places(tr.points, [pt.time for pt in tr.points]),
+                names["x"],
+            ),
+            Deferred(_frame, _values([p[1] for p in parts], s.n_d), at_colloc, [f"d{n}" for n in names["x"]]),
             algebraic,
-            frame(colloc, ctimes, [p[3] for p in parts], names["u"]),
-            params,
+            Deferred(_frame, _values([p[3] for p in parts], s.n_u), at_colloc, names["u"]),
+            Deferred(pd.Series, params, index=names["p"], dtype=float),
             dict(timing),
             info,
             {key: list(names[key]) for key in ("x", "y", "u")},
-            complementarity_frame(tr, names),
+            Deferred(pairs_table, layout, names, y) if (layout := pair_layout(tr)) is not None else None,
         )
 
     @classmethod
@@ -206,6 +222,44 @@ class Result:
             complementarity=decode(payload.get("complementarity")),
             **frames,
         )
+
+
+class Deferred:
+    """A value made when first read: ``function(*args, **kwargs)`` (the arguments hold numbers, not the model)."""
+
+    __slots__ = ("function", "args", "kwargs")
+
+    def __init__(self, function: Any, *args: Any, **kwargs: Any):
+        self.function, self.args, self.kwargs = function, args, kwargs
+
+    def value(self) -> Any:
+        return self.function(*self.args, **self.kwargs)
+
+
+def _values(columns: list[list], width: int) -> np.ndarray:
+    """The values of ``columns`` (one list of variables or expressions per point) as a (points, width) array,
+    NaN where a value is unset or undefined."""
+    flat = [_value(v) for cols in columns for v in cols]
+    return np.array(flat, dtype=float).reshape(len(columns), width)
+
+
+def _places(points: list, times: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time, element, point) of each point: the index and the two integer columns of a trajectory frame."""
+    return (
+        np.asarray(times, dtype=float),
+        np.array([pt.element for pt in points], dtype=np.int64),
+        np.array([pt.k for pt in points], dtype=np.int64),
+    )
+
+
+def _frame(
+    values: np.ndarray, places: tuple[np.ndarray, np.ndarray, np.ndarray], labels: list[str]
+) -> pd.DataFrame:
+    """A trajectory frame: one column per label, then ``element`` and ``point``, indexed by ``time``."""
+    times, element, point = places
+    data = {label: values[:, j] for j, label in enumerate(labels)}
+    data["element"], data["point"] = element, point
+    return pd.DataFrame(data, index=pd.Index(times, name="time"))
 
 
 def _value(v: Any) -> float | None:

@@ -39,9 +39,12 @@ def run_from_reply(
     time_limit: float | None,
     evaluate_objective: bool,
     order: ModelOrder | None = None,
+    sense: int | None = None,
 ) -> IpoptRun:
     """The :class:`IpoptRun` of one live solve; the point and suffixes are loaded into ``model``; with
-    ``order``, ``run.multipliers`` holds ((variables, rows), dual, zL, zU) in the model's order."""
+    ``order``, ``run.multipliers`` holds ((variables, rows), dual, zL, zU) in the model's order.  ``sense``:
+    that of the file's objective (None without one); with ``evaluate_objective`` the run's objective is the
+    value Ipopt computed at the returned point (:func:`reply_objective`), not evaluated again in Python."""
     timing = {"process": reply.seconds}
     log = reply.log
     if reply.timed_out:
@@ -65,8 +68,24 @@ def run_from_reply(
         run.point_loaded = True
         if order is not None and "dual" in dict(active_import_suffix_generator(model)):
             run.multipliers = (order.counts, *order.multipliers(reply))
-    note_evaluation_errors(run, model, evaluate_objective)
+    note_evaluation_errors(run, model, False)
+    if evaluate_objective and run.point_loaded and sense is not None:
+        reply_objective(run, reply, sense)
     return run
+
+
+def reply_objective(run: IpoptRun, reply: ServerReply, sense: int) -> None:
+    """``run.objective`` from Ipopt's own value at the returned point: AMPL hands Ipopt ``-f`` for a
+    maximisation, so that is undone here.  It equals Pyomo's evaluation of the objective at the loaded point to
+    rounding (the file route evaluates it in Python: a ``.sol`` file holds no objective).  A NaN there makes a
+    converged status ``error``, as an objective that cannot be evaluated does on the file route."""
+    value = -reply.objective if sense == pe.maximize else reply.objective
+    if math.isnan(value):
+        run.message += "; the objective cannot be evaluated at the returned point (it evaluates to NaN)"
+        if run.status in ("optimal", "acceptable"):
+            run.status = "error"
+        return
+    run.objective = float(value)
 
 
 def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list) -> None:

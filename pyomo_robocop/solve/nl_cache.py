@@ -379,9 +379,11 @@ class NlCache:
             self.live = False
             self.close()
             return None
+        objectives = c["fingerprint"]["active objectives"]  # current: the fingerprint was checked above
         run = run_from_reply(
-            self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective, self._order
-        )
+            self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective, self._order,
+            objectives[0][2] if objectives else None,
+        )  # fmt: skip
         run.start, run.nl_write = begin, self.last_write
         run.timing["nl_write"] = prepared
         run.timing["solve_total"] = time.perf_counter() - start
