@@ -34,11 +34,44 @@ def component_map(keys: list, values: list) -> Any:
     """A ``ComponentMap`` of ``keys`` → ``values`` filled in one go (its item-by-item ``update`` costs a few µs
     per key: a run's start point, taken at every solve, has one per variable)."""
     from pyomo.common.collections import ComponentMap
-    from pyomo.common.collections.component_map import hasher
 
     out = ComponentMap()
-    out._dict = {hasher[k.__class__](k): (k, v) for k, v in zip(keys, values)}
+    fill_map(out, zip(keys, values))
     return out
+
+
+def fill_map(cmap: Any, items: Any) -> None:
+    """Add ``(key, value)`` pairs to a ``ComponentMap`` or a ``Suffix`` in one go, as item-by-item assignment
+    would (keys: component *data*, e.g. rows and variables — a ``Suffix`` expands an indexed component key,
+    which this does not; loading a solve's multipliers fills one entry per row and variable)."""
+    from pyomo.common.collections.component_map import hasher
+
+    cmap._dict.update((hasher[k.__class__](k), (k, v)) for k, v in items)
+
+
+def var_bounds(variables: list) -> list[tuple[Any, Any]]:
+    """Each variable's ``bounds`` (lb, ub; None for none), as ``VarData.bounds`` gives them — read straight from
+    the stored bounds where they are plain finite numbers or None on the ``Reals`` domain (``bounds`` resolves
+    domain and expression bounds at ~2 µs a variable; a live re-solve reads every variable's)."""
+    from math import isfinite
+
+    from pyomo.core.base.set import Reals
+
+    out = []
+    for v in variables:
+        lb, ub = v._lb, v._ub
+        if (
+            v._domain is Reals
+            and (lb is None or (lb.__class__ in _FLOAT_INT and isfinite(lb)))
+            and (ub is None or (ub.__class__ in _FLOAT_INT and isfinite(ub)))
+        ):
+            out.append((lb, ub))
+        else:
+            out.append(v.bounds)
+    return out
+
+
+_FLOAT_INT = (float, int)
 
 
 def ampl_repn_visitor(export_defined_variables: bool, sorter: Any) -> Any:

@@ -143,3 +143,46 @@ def test_component_map_equals_one_filled_item_by_item():
     assert fast[m.x[3]] == 1.5 and fast[m.y] is None and m.y in fast and m.x[4] in fast
     fast[m.y] = 2.0  # still an ordinary ComponentMap
     assert fast[m.y] == 2.0 and len(fast) == 6
+
+
+def test_var_bounds_are_those_pyomo_resolves():
+    """The fast read agrees with ``VarData.bounds`` for numbers, None, ±inf, a Param, an expression and domains
+    with bounds of their own."""
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import var_bounds
+
+    m = pe.ConcreteModel()
+    m.p = pe.Param(initialize=2.5, mutable=True)
+    m.x = pe.Var(range(8))
+    m.y = pe.Var(domain=pe.NonNegativeReals, bounds=(-1.0, 4))
+    m.z = pe.Var(domain=pe.Binary)
+    m.x[1].setlb(-3.0)
+    m.x[2].setub(7)
+    m.x[3].setlb(float("-inf"))
+    m.x[4].setub(float("inf"))
+    m.x[5].setlb(m.p)
+    m.x[6].setub(2 * m.p + 1)
+    m.x[7].setlb(1.0)
+    m.x[7].setub(1.0)
+    variables = [*m.x.values(), m.y, m.z]
+    assert var_bounds(variables) == [v.bounds for v in variables]
+    assert var_bounds([m.x[5], m.x[6], m.y]) == [(2.5, None), (None, 6.0), (0, 4)]
+
+
+def test_fill_map_is_item_by_item_assignment():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import fill_map
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(5))
+    m.c = pe.Constraint(range(3), rule=lambda m, i: m.x[i] >= 0)
+    for keys in (list(m.x.values()), list(m.c.values())):
+        fast, slow = pe.Suffix(direction=pe.Suffix.IMPORT), pe.Suffix(direction=pe.Suffix.IMPORT)
+        fast[keys[0]] = slow[keys[0]] = -1.0  # kept or overwritten as assignment does
+        items = [(k, float(i)) for i, k in enumerate(keys)]
+        fill_map(fast, items)
+        for k, v in items:
+            slow[k] = v
+        assert list(fast.items()) == list(slow.items()) and fast[keys[0]] == 0.0

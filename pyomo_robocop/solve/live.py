@@ -22,6 +22,7 @@ import numpy as np
 import pyomo.environ as pe
 from pyomo.core.base.suffix import active_import_suffix_generator
 
+from pyomo_robocop._pyomo_compat import fill_map
 from pyomo_robocop.solve.ipopt import IpoptRun, failure_message, note_evaluation_errors, parse_log
 from pyomo_robocop.solve.server import ServerReply
 
@@ -98,11 +99,11 @@ def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list)
     for suffix in suffixes.values():
         suffix.clear_all_values()
     if "dual" in suffixes:
-        suffixes["dual"].update(zip(rows, reply.duals.tolist()))
+        fill_map(suffixes["dual"], zip(rows, reply.duals.tolist()))
     for name, values in (("ipopt_zL_out", reply.zl), ("ipopt_zU_out", reply.zu)):
         if name in suffixes:
             nonzero = np.flatnonzero(values)
-            suffixes[name].update((variables[i], float(values[i])) for i in nonzero.tolist())
+            fill_map(suffixes[name], ((variables[i], float(values[i])) for i in nonzero.tolist()))
 
 
 class ModelOrder:

@@ -52,7 +52,7 @@ from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
-from pyomo_robocop._pyomo_compat import ampl_repn_visitor, component_map, nl_symbol_map
+from pyomo_robocop._pyomo_compat import ampl_repn_visitor, component_map, nl_symbol_map, var_bounds
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, child_environment, run_ipopt
 from pyomo_robocop.solve.live import ModelOrder, as_bound, no_value, run_from_reply
@@ -238,7 +238,7 @@ class NlCache:
         return f"x{len(lines)}\n" + "".join(lines)
 
     def _b_segment(self) -> str:
-        return "b\n" + "".join(bound_line(*v.bounds) + "\n" for v in self._cached["variables"])
+        return "b\n" + "".join(bound_line(*b) + "\n" for b in var_bounds(self._cached["variables"]))
 
     def _r_segment(self) -> str:
         c = self._cached
@@ -433,7 +433,7 @@ class NlCache:
         variables = c["variables"]
         n, m = len(variables), len(c["rows"])
         x0 = np.fromiter((no_value(value) for value in values), float, n)
-        bounds = [v.bounds for v in variables]
+        bounds = var_bounds(variables)
         xl = np.fromiter((as_bound(b[0], -math.inf) for b in bounds), float, n)
         xu = np.fromiter((as_bound(b[1], math.inf) for b in bounds), float, n)
         gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()

@@ -16,6 +16,7 @@ import numpy as np
 import pyomo.environ as pe
 from pyomo.core.base.constraint import ConstraintData
 
+from pyomo_robocop._pyomo_compat import fill_map
 from pyomo_robocop.transform.complementarity import ComplementarityError
 
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
@@ -77,8 +78,7 @@ def carry_multipliers(model: pe.Block) -> None:
     for out, inp in (("ipopt_zL_out", "ipopt_zL_in"), ("ipopt_zU_out", "ipopt_zU_in")):
         source, target = model.component(out), model.component(inp)
         target.clear()
-        for var, value in source.items():
-            target[var] = value
+        fill_map(target, source.items())
 
 
 @dataclass
