@@ -301,3 +301,22 @@ def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server
     # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
     assert live.nl_writes["full"] == 2 and live._cache._server.starts == 1
     live.close()
+
+
+def test_a_live_run_keeps_its_start_point(server, ipopt):
+    """``run.start`` holds every variable's value before the live solve (looked up by variable, iterated in
+    order), and ``restore_start`` puts them back, as on the file route."""
+    m = _relaxed("qpec2_large")
+    variables = list(m.component_data_objects(pe.Var, descend_into=True))
+    cache = NlCache(m, ipopt, get_relaxation(m))
+    cache.solve({"tol": 1e-8})
+    before = {id(v): v.value for v in variables}
+    run = cache.solve({"tol": 1e-8, "warm_start_init_point": "yes"})
+    assert run.nl_write == "live" and run.success
+    assert len(run.start) == len(variables) and all(run.start[v] == before[id(v)] for v in variables)
+    assert [v for v, _ in run.start.items()] == list(run.start) and m.x[1] in run.start
+    for v in variables:
+        v.set_value(123.0, skip_validation=True)
+    run.restore_start()
+    assert all(v.value == before[id(v)] for v in variables)
+    cache.close()

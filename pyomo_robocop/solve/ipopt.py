@@ -17,12 +17,12 @@ import re
 import shutil
 import tempfile
 import time
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 import pyomo.environ as pe
-from pyomo.common.collections import ComponentMap
 from pyomo.mpec import Complementarity
 from pyomo.solvers.amplfunc_merge import amplfunc_merge
 
@@ -59,6 +59,29 @@ class IpoptFilesError(RobocopError, OSError):
     """The run's temporary files could not be written (a full or read-only temporary folder)."""
 
 
+class StartPoint(Mapping):
+    """The variables' values before a run (variable → value, as a ``ComponentMap`` reads), kept as the two
+    lists they were taken as: the map by variable is made only when one is looked up (a run that succeeds,
+    the usual case, never needs it)."""
+
+    def __init__(self, variables: list, values: list):
+        self._variables, self._values, self._map = variables, values, None
+
+    def __getitem__(self, var: Any) -> Any:
+        if self._map is None:
+            self._map = component_map(self._variables, self._values)
+        return self._map[var]
+
+    def __iter__(self) -> Iterator:
+        return iter(self._variables)
+
+    def __len__(self) -> int:
+        return len(self._variables)
+
+    def items(self) -> Any:
+        return zip(self._variables, self._values)
+
+
 @dataclass
 class IpoptRun:
     """Outcome of one Ipopt run.
@@ -83,7 +106,7 @@ class IpoptRun:
     executable: str = ""
     nl_write: str = ""
     point_loaded: bool = False
-    start: ComponentMap | None = field(default=None, repr=False)
+    start: Mapping | None = field(default=None, repr=False)
     files: str = ""
     # the live route's multipliers in the model's own order (pyomo_robocop.solve.live.ModelOrder), else None
     multipliers: Any = field(default=None, repr=False)
@@ -259,7 +282,7 @@ def failed_at_start(run: IpoptRun) -> bool:
     return bool(bad) and not _iterations(log)
 
 
-def nudge_start(start: ComponentMap) -> int:
+def nudge_start(start: Mapping) -> int:
     """Put the start point back into the model, every free variable moved by ``NUDGE``·max(1, |value|) with a
     reproducible random sign (the other way when that leaves its bounds; not at all when neither fits).
     Returns how many variables moved."""

@@ -52,9 +52,9 @@ from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
-from pyomo_robocop._pyomo_compat import ampl_repn_visitor, component_map, nl_symbol_map, var_bounds
+from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map, var_bounds
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
-from pyomo_robocop.solve.ipopt import IpoptRun, child_environment, run_ipopt
+from pyomo_robocop.solve.ipopt import IpoptRun, StartPoint, child_environment, run_ipopt
 from pyomo_robocop.solve.live import ModelOrder, as_bound, no_value, run_from_reply
 from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_bounds, skip_lines
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
@@ -368,7 +368,7 @@ class NlCache:
             self.close()
             return None
         c = self._cached
-        begin = component_map(c["variables"], values)
+        begin = StartPoint(c["variables"], values)
         prepared = time.perf_counter() - start
         live = self._server
         reply = live.solve(options_file_text(options), x0, bounds, starts, time_limit)
