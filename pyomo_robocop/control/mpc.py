@@ -166,9 +166,14 @@ def _first_plan(resolver: Resolver, x: np.ndarray) -> Result:
 def plan_control(plan: Result, offset: float, names: list[str], h: float) -> np.ndarray:
     """The plan's control ``offset`` seconds after its start (elements of ``h`` seconds): that of the element
     containing the offset (its first collocation point's), held at the last element's past the horizon."""
-    first = plan.controls.groupby("element", sort=True).head(1).set_index("element")
-    element = min(max(int(np.floor(offset / h + 1e-9)), 0), int(first.index.max()))
-    return first.loc[element, names].to_numpy(dtype=float)
+    controls = plan.controls
+    elements = controls["element"].to_numpy()
+    present, first_row = np.unique(elements, return_index=True)  # sorted elements, each one's first row
+    wanted = min(max(int(np.floor(offset / h + 1e-9)), 0), int(present[-1]))
+    i = int(np.searchsorted(present, wanted))
+    if present[i] != wanted:  # every element of a plan has collocation points
+        raise MpcError(f"the plan has no control for element {wanted}")
+    return controls[names].to_numpy(dtype=float)[first_row[i]]
 
 
 def shifted(plan: Result | None, by: float) -> Result | None:

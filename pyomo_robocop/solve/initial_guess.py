@@ -23,7 +23,7 @@ import pyomo.environ as pe
 from pyomo_robocop.model.modes import ModeTranscription
 from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.problem import ProblemError
-from pyomo_robocop.solve.warm_start import set_multipliers
+from pyomo_robocop.solve.warm_start import rows_and_variables, set_multipliers
 
 KINDS = ("x", "dx", "y", "u")  # states, their derivatives, algebraic variables, controls
 
@@ -89,7 +89,11 @@ def guess_from_result(tr: Transcription, result: Any) -> bool:
             column = f"d{name}" if kind == "dx" else name
             if column in frame.columns:
                 set_profile(tr, kind, i, _interpolant(frame, column))
-    return set_multipliers(tr.model, result.info.get("multipliers"), grid_key(tr))
+    multipliers = result.info.get("multipliers")
+    if multipliers is None:
+        return False
+    rows, variables = listed = rows_and_variables(tr.model)  # one walk for the grid's counts and the suffixes
+    return set_multipliers(tr.model, multipliers, grid_key(tr, (len(variables), len(rows))), listed)
 
 
 def _algebraic(result: Any) -> Any:

@@ -9,6 +9,7 @@ can go back to the last good one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -118,7 +119,8 @@ class Multipliers:
     zU: Any
 
 
-def _rows_and_variables(model: pe.Block) -> tuple[list, list]:
+def rows_and_variables(model: pe.Block) -> tuple[list, list]:
+    """The model's active rows and its variables, in the order :class:`Multipliers` keeps their values."""
     rows = list(model.component_data_objects(pe.Constraint, active=True, descend_into=True))
     return rows, list(model.component_data_objects(pe.Var, descend_into=True))
 
@@ -127,7 +129,7 @@ def read_multipliers(model: pe.Block, grid: list) -> Multipliers | None:
     """The multipliers Ipopt returned into ``model``'s suffixes (None when it has no ``dual`` suffix)."""
     if not has_suffixes(model):
         return None
-    rows, variables = _rows_and_variables(model)
+    rows, variables = rows_and_variables(model)
 
     def values(suffix: str, comps: list) -> Any:
         source = model.component(suffix)
@@ -137,14 +139,17 @@ def read_multipliers(model: pe.Block, grid: list) -> Multipliers | None:
     return Multipliers(grid, values("dual", rows), zL, zU)
 
 
-def set_multipliers(model: pe.Block, multipliers: Any, grid: list) -> bool:
+def set_multipliers(
+    model: pe.Block, multipliers: Any, grid: list, listed: tuple[list, list] | None = None
+) -> bool:
     """Put ``multipliers`` (a :class:`Multipliers`, or its dict as ``Result.load`` returns it) into
-    ``model``'s export suffixes when ``grid`` matches theirs; returns whether it did."""
+    ``model``'s export suffixes when ``grid`` matches theirs; returns whether it did.  ``listed``: the model's
+    :func:`rows_and_variables` when the caller has them."""
     if isinstance(multipliers, dict):
         multipliers = Multipliers(**{k: multipliers[k] for k in ("grid", "dual", "zL", "zU")})
     if multipliers is None or list(multipliers.grid) != list(grid):
         return False
-    rows, variables = _rows_and_variables(model)
+    rows, variables = listed if listed is not None else rows_and_variables(model)
     if len(multipliers.dual) != len(rows) or len(multipliers.zL) != len(variables):
         return False
     declare_suffixes(model)
@@ -155,7 +160,6 @@ def set_multipliers(model: pe.Block, multipliers: Any, grid: list) -> bool:
     ):
         suffix = model.component(name)
         suffix.clear()
-        for comp, value in zip(comps, np.asarray(values, dtype=float)):
-            if np.isfinite(value):
-                suffix[comp] = float(value)
+        values = np.asarray(values, dtype=float).tolist()
+        fill_map(suffix, ((comp, value) for comp, value in zip(comps, values) if math.isfinite(value)))
     return True
