@@ -110,12 +110,11 @@ class Result:
         neither pandas nor the frames it does not read."""
         b, s = tr.block, tr.sizes
         names = getattr(tr.data, "names", None) or {k: [f"{k}{i}" for i in range(n)] for k, n in _sizes(s)}
-        colloc = tr.collocation_points
-        at_colloc = _places(colloc, [tr.collocation_time(pt) for pt in colloc])
-        parts = [tr.point_vars(pt) for pt in colloc]
-        y = _values([p[2] for p in parts], s.n_a)
+        layout = _layout(tr)
+        values = {kind: _values(columns, width) for kind, (columns, width) in layout["columns"].items()}
         params = np.array([pe.value(b.p[i]) for i in range(s.n_p)], dtype=float)
-        algebraic = Deferred(_frame, y, at_colloc, names["y"])
+        at_colloc = layout["at_colloc"]
+        algebraic = Deferred(_frame, values["y"], at_colloc, names["y"])
         info = dict(info or {})
         slacks = list(names.get("slacks", []))
         if slacks:
@@ -123,25 +122,21 @@ class Result:
             frame = algebraic.value()
             info["slacks"] = frame[[*slacks, "element", "point"]].copy()
             algebraic = frame.drop(columns=slacks)
+        pairs = layout["pairs"]
         return cls(
             status,
             message,
             objective,
             iterations,
-            Deferred(
-                _frame,
-                _values([tr.state_vars(pt) for pt in tr.points], s.n_d),
-                _places(tr.points, [pt.time for pt in tr.points]),
-                names["x"],
-            ),
-            Deferred(_frame, _values([p[1] for p in parts], s.n_d), at_colloc, [f"d{n}" for n in names["x"]]),
+            Deferred(_frame, values["x"], layout["at_points"], names["x"]),
+            Deferred(_frame, values["dx"], at_colloc, [f"d{n}" for n in names["x"]]),
             algebraic,
-            Deferred(_frame, _values([p[3] for p in parts], s.n_u), at_colloc, names["u"]),
+            Deferred(_frame, values["u"], at_colloc, names["u"]),
             Deferred(pd.Series, params, index=names["p"], dtype=float),
             dict(timing),
             info,
             {key: list(names[key]) for key in ("x", "y", "u")},
-            Deferred(pairs_table, layout, names, y) if (layout := pair_layout(tr)) is not None else None,
+            Deferred(pairs_table, pairs, names, values["y"]) if pairs is not None else None,
         )
 
     @classmethod
@@ -234,6 +229,30 @@ class Deferred:
 
     def value(self) -> Any:
         return self.function(*self.args, **self.kwargs)
+
+
+def _layout(tr: Any) -> dict[str, Any]:
+    """Where a transcription's trajectories are: per kind (``x`` at ``tr.points``; ``dx``, ``y``, ``u`` at the
+    collocation points) its variables point by point and their number per point; the points' places
+    (:func:`_places`) and the pairs' :func:`~pyomo_robocop.results.complementarity.pair_layout`.  Made once per
+    transcription (its points and components never change; a re-solve makes a result at every solve)."""
+    layout = tr.__dict__.get("_result_layout")
+    if layout is None:
+        s, colloc = tr.sizes, tr.collocation_points
+        parts = [tr.point_vars(pt) for pt in colloc]
+        layout = {
+            "columns": {
+                "x": ([tr.state_vars(pt) for pt in tr.points], s.n_d),
+                "dx": ([p[1] for p in parts], s.n_d),
+                "y": ([p[2] for p in parts], s.n_a),
+                "u": ([p[3] for p in parts], s.n_u),
+            },
+            "at_points": _places(tr.points, [pt.time for pt in tr.points]),
+            "at_colloc": _places(colloc, [tr.collocation_time(pt) for pt in colloc]),
+            "pairs": pair_layout(tr),
+        }
+        tr.__dict__["_result_layout"] = layout
+    return layout
 
 
 def _values(columns: list[list], width: int) -> np.ndarray:
