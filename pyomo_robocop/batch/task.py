@@ -26,6 +26,7 @@ from pyomo_robocop.problem import has_hook
 from pyomo_robocop.results import Result
 from pyomo_robocop.solve.initial_guess import guess_from_result
 from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
+from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.trajectory import solve
 from pyomo_robocop.solve.warm_start import WARM_RESOLVE, declare_suffixes
 from pyomo_robocop.transform.collision_records import get_collision
@@ -155,7 +156,13 @@ def solve_problem(problem: Any, settings: Settings, seed: Result | None) -> tupl
             mpcc.setdefault("options", dict(settings.options))
         return solve_ocp_mpcc(tr, **mpcc), seeded
     options = {**WARM_RESOLVE, **settings.options} if warm else settings.options
-    return solve(tr, options or None, time_limit=settings.time_limit), seeded
+    # through a live ipopt process, taken from (and given back to) this worker's idle ones of the same file
+    # structure: the cases of a sweep that differ in values only start no process after the first
+    cache = NlCache(tr.model, share=True)
+    try:
+        return solve(tr, options or None, time_limit=settings.time_limit, nl_source=cache), seeded
+    finally:
+        cache.close()
 
 
 def compact(result: Result) -> Result:

@@ -60,6 +60,7 @@ from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
 from pyomo_robocop.solve.options import options_file_text
 from pyomo_robocop.solve.server import IpoptServer, find_server
+from pyomo_robocop.solve.server_pool import POOL, structure_key
 
 LOGGER = logging.getLogger("pyomo_robocop.solve.nl_cache")
 _INT_FLOAT = (int, float)
@@ -73,9 +74,11 @@ class NlCache:
     :class:`~pyomo_robocop.transform.complementarity.Relaxation` — its δ may change between cached solves
     when it enters only the rows' bounds.  ``live``: solve through the persistent driver when it was built
     beside the executable (:mod:`~pyomo_robocop.solve.live`; the file is then written once per structure and
-    its values sent to a live ipopt process).  After each :meth:`solve`, ``last_write`` is ``"full"``,
-    ``"cached"`` or ``"live"`` and ``last_reason`` says why a full write was needed.  :meth:`close` ends the
-    live process (so does garbage collection).
+    its values sent to a live ipopt process).  ``share``: take that process from, and :meth:`close` it back
+    into, the pool of idle processes of other models with the same file structure
+    (:mod:`~pyomo_robocop.solve.server_pool`; a sweep's next case then starts no process).  After each
+    :meth:`solve`, ``last_write`` is ``"full"``, ``"cached"`` or ``"live"`` and ``last_reason`` says why a full
+    write was needed.  :meth:`close` ends the live process (so does garbage collection).
     """
 
     def __init__(
@@ -84,9 +87,11 @@ class NlCache:
         executable: IpoptExecutable | None = None,
         relaxation: Any = None,
         live: bool = True,
+        share: bool = False,
     ):
         self.model = model
-        self.live = live
+        self.live, self.share = live, share
+        self._key: str | None = None
         self._server: IpoptServer | None = None
         self._order: ModelOrder | None = None
         self._model_vars: list | None = None
@@ -414,6 +419,13 @@ class NlCache:
         except BaseException:
             live.close()
             raise
+        if self.share:  # an idle process that read a file of this structure, if there is one
+            c = self._cached
+            self._key = structure_key(server, child, (c["head"], c["expressions"], c["tail"]))
+            pooled = POOL.take(self._key)
+            if pooled is not None:
+                live.close()
+                live = pooled
         live.n, live.m = len(self._cached["variables"]), len(self._cached["rows"])
         m = self.model
         self._order = ModelOrder(
@@ -458,10 +470,14 @@ class NlCache:
         return x0, (xl, xu, gl, gu), tuple(starts.get(k) for k in ("dual", "ipopt_zL_in", "ipopt_zU_in"))
 
     def close(self) -> None:
-        """End the live ipopt process, if any (the next solve starts a new one)."""
+        """End the live ipopt process, if any (the next solve starts a new one); with ``share``, a process
+        that still runs goes back to the pool instead."""
         if self._server is not None:
-            self._server.close()
-            self._server, self._server_env = None, None
+            if self.share and self._key is not None and self._server.alive:
+                POOL.give(self._key, self._server)
+            else:
+                self._server.close()
+            self._server, self._server_env, self._key = None, None, None
 
     # -- solving ------------------------------------------------------------------------------------------
     def solve(
