@@ -290,17 +290,29 @@ def test_the_multipliers_a_live_resolve_keeps_are_the_file_routes(server):
 def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server):
     from pyomo_robocop.testing.ocps import vbp_ocp
 
+    from pyomo_robocop.solve.server_pool import POOL
+
+    POOL.clear()
+    POOL.hits = POOL.misses = 0
     live, files = (vbp_ocp(T=20).solver(persistent=p, progress=False) for p in (True, False))
+    polishes = 0
     for x0 in (1.0, 0.8, 1.2):
         for s in (live, files):
             s.set_initial_state([x0])
         a, b = live.solve(), files.solve()
         assert (a.status, a.iterations) == (b.status, b.iterations) and a.status == "optimal"
         assert a.objective == pytest.approx(b.objective, rel=1e-12, abs=0)
+        trace = a.info["mpcc"].trace
+        polishes += int((trace["kind"] == "polish").sum())
+        assert set(trace[trace["kind"] == "polish"]["nl_write"]) == {"full"}  # its own file: another structure
     assert live.nl_writes["live"] > 0 and "live" not in files.nl_writes
     # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
-    assert live.nl_writes["full"] == 2 and live._cache._server.starts == 1
+    # relaxed steps
+    assert live.nl_writes["full"] - polishes == 2 and live._cache._server.starts == 1
+    # each polish writes its file; one process serves them all (the same sides fixed every time here)
+    assert polishes == 3 and (POOL.misses, POOL.hits) == (1, 2)
     live.close()
+    POOL.clear()
 
 
 def test_a_live_run_keeps_its_start_point(server, ipopt):

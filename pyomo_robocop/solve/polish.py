@@ -19,6 +19,7 @@ import pyomo.environ as pe
 from pyomo_robocop.solve.certificate import polished
 from pyomo_robocop.solve.ipopt import IpoptRun
 from pyomo_robocop.solve.mpcc_step import LoopState, record_step, run_step
+from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.warm_start import WARM_START, carry_multipliers, restore_point, save_point
 from pyomo_robocop.transform.complementarity import Relaxation, Residual, measure
 
@@ -88,7 +89,7 @@ def tightened_solve(
             for name in ("ipopt_zL_in", "ipopt_zU_in"):
                 for var in slack.values():
                     model.component(name).pop(var, None)
-        run = run_step(model, opts, state.exe, time_limit=state.remaining())
+        run = _polish_run(state, opts)
         res = measure(record)
         dual = model.component("dual")
         multipliers = {
@@ -107,6 +108,20 @@ def tightened_solve(
             objective.activate()
         b.del_component(b.polish_rows)
     return run, res, multipliers
+
+
+def _polish_run(state: LoopState, opts: dict[str, Any]) -> IpoptRun:
+    """The tightened NLP's Ipopt run.  On the loop's live route, through a live process shared by files of
+    one structure (:mod:`~pyomo_robocop.solve.server_pool`): a later loop on this model (a re-solve) or on
+    another of the same structure (a sweep) whose polish fixes the same sides takes it, so only the first
+    polish of a structure starts a process."""
+    if state.cache is None or not state.cache.live:
+        return run_step(state.model, opts, state.exe, time_limit=state.remaining())
+    cache = NlCache(state.model, state.exe, live=True, share=True)
+    try:
+        return run_step(state.model, opts, state.exe, cache, time_limit=state.remaining())
+    finally:
+        cache.close()
 
 
 def _fix_sides(
