@@ -251,7 +251,7 @@ def _run_once(
     run = None
     try:
         nl, arguments = _write_files(source, workdir, checked)
-        begin = component_map(nl.variables, [v.value for v in nl.variables])
+        begin = StartPoint(nl.variables, [v.value for v in nl.variables])
         cmd = [exe.path, os.path.join(workdir, "model.nl"), "-AMPL", *arguments]
         log = os.path.join(workdir, "ipopt.log")
         outcome = run_process(cmd, workdir, child_environment(env, nl, arguments), log, time_limit)
