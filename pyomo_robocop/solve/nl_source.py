@@ -10,8 +10,9 @@ variables in the file's order and the external-function libraries the file calls
 * :class:`~pyomo_robocop.solve.nl_cache.NlCache` — the same file, rewritten only in its value segments between
   solves that differ only in values.
 
-:func:`load_sol` reads the ``.sol`` with Pyomo's reader (``ReaderFactory(ResultsFormat.sol)``) and loads the point
-and the import suffixes (``dual``, ``ipopt_zL_out`` …) as ``SolverFactory('ipopt').solve`` + ``load_from`` do.
+:func:`load_sol` reads the ``.sol`` (:mod:`~pyomo_robocop.solve.sol_file`, else Pyomo's reader
+``ReaderFactory(ResultsFormat.sol)``) and loads the point and the import suffixes (``dual``, ``ipopt_zL_out``
+…) as ``SolverFactory('ipopt').solve`` + ``load_from`` do.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Protocol
 
 import pyomo.environ as pe
@@ -34,6 +36,7 @@ from pyomo.repn.plugins.nl_writer import NLWriter
 
 from pyomo_robocop._pyomo_compat import load_sol_results, nl_symbol_map
 from pyomo_robocop.errors import RobocopError
+from pyomo_robocop.solve.sol_file import load_sol_fast
 
 
 class _QuietThread(logging.Filter):
@@ -85,11 +88,26 @@ class NlFile:
     ``libraries`` (external-function libraries, absolute paths where found), ``how`` it was made
     (``"solverfactory"`` for Pyomo's writer; ``"full"`` / ``"cached"`` for the cache) and ``seconds`` it took."""
 
-    symbol_map: Any
+    symbol_map: Any  # a SymbolMap, or a function that makes one (made at the first symbols())
     variables: list = field(default_factory=list)
     libraries: list[str] = field(default_factory=list)
     how: str = ""
     seconds: float = 0.0
+    rows: list | None = None  # the file's rows in order, where the source knows them (else from symbol_map)
+
+    def symbols(self) -> Any:
+        """The writer's symbol map (made now if the source left it to be made on first use)."""
+        if callable(self.symbol_map):
+            self.symbol_map = self.symbol_map()
+        return self.symbol_map
+
+    def file_rows(self) -> list:
+        """The file's rows (``c0``, ``c1`` … of the symbol map) in order."""
+        if self.rows is None:
+            by_symbol = self.symbols().bySymbol
+            count = sum(1 for label in by_symbol if label[:1] == "c" and label[1:].isdigit())
+            self.rows = [by_symbol[f"c{i}"] for i in range(count)]
+        return self.rows
 
 
 class NlSource(Protocol):
@@ -160,8 +178,10 @@ class PyomoNlWriter:
     def write_nl(self, path: str) -> NlFile:
         start = time.perf_counter()
         _, info = write_with_pyomo(self.model, self._writer, self._config, path)
-        symbol_map = nl_symbol_map(self._writer, info)
-        return NlFile(symbol_map, info.variables, libraries(info), "solverfactory", time.perf_counter() - start)
+        seconds = time.perf_counter() - start
+        # the symbol map is only needed by Pyomo's .sol reader, the fallback of load_sol: made on first use
+        symbol_map = partial(nl_symbol_map, self._writer, info)
+        return NlFile(symbol_map, info.variables, libraries(info), "solverfactory", seconds, info.constraints)
 
 
 def load_sol(model: pe.Block, path: str, nl: NlFile) -> bool:
@@ -170,6 +190,13 @@ def load_sol(model: pe.Block, path: str, nl: NlFile) -> bool:
     holds none).  Raises :class:`SolReadError` when the file cannot be read."""
     with open(path) as fh:
         text = fh.read()
+    try:
+        fast = load_sol_fast(model, text, nl.variables, nl.file_rows())
+    except ValueError as err:
+        head = text.strip()[:200].replace("\n", " | ")
+        raise SolReadError(f"the .sol file could not be read ({err}); it begins: {head!r}") from None
+    if fast is not None:
+        return fast
     body = text.find("\nOptions\n")
     if body >= 0 and "\n\n" in text[body:].rstrip():
         # Pyomo's reader loops forever on a blank line among the suffixes; after the message none carries anything
@@ -191,5 +218,5 @@ def load_sol(model: pe.Block, path: str, nl: NlFile) -> bool:
     results.solver.error_rc = 0
     # Pyomo warns when loading a non-optimal point; the run's status already says what happened
     with quiet_pyomo():
-        load_sol_results(model, results, nl.symbol_map)
+        load_sol_results(model, results, nl.symbols())
     return True
