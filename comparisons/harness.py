@@ -174,6 +174,7 @@ def build_casadi(
     symbolic: str = "SX",
     rows: str = "grouped",
     terminal_cost: Callable | None = None,
+    build: bool = True,
 ) -> CasadiNLP:
     """Radau K = 1 collocation of ``problem`` in the reference's layout, as a CasADi nlpsol.
 
@@ -184,7 +185,8 @@ def build_casadi(
     direct-collocation example: MX decision variables calling SX functions).  ``rows``: ``"grouped"`` (all
     DAE residuals, then all derivative relations, then all continuity rows — the row order of the ``.nl``
     our route writes, where Pyomo puts the nonlinear rows first) or ``"element"`` (the reference's
-    interleaving per element); ``terminal_cost(xf)``: a Mayer term at the final state (default none).
+    interleaving per element); ``terminal_cost(xf)``: a Mayer term at the final state (default none);
+    ``build=False``: the bounds, guess and index arrays only (``solver`` None; :func:`build_casadi_mapped`).
     Variables are always in the reference's per-element order.  The order is
     not cosmetic: it changes MUMPS's pivoting and so Ipopt's path — on the acrobot some row/variable orders
     (and spellings of the same dynamics) lead from the zero guess to a worse local optimum, J = 101.12,
@@ -204,10 +206,11 @@ def build_casadi(
     f_res = ca.Function("residual", [xs, dxs, us], [ca.vertcat(residual(xs, dxs, us))])
     f_cost = ca.Function("running_cost", [xs, us], [running_cost(xs, us)])
     S = getattr(ca, symbolic)
-    X0 = [S.sym(f"x_{e}_0", n_d) for e in range(T)]
-    X1 = [S.sym(f"x_{e}_1", n_d) for e in range(T)]
-    DX = [S.sym(f"xdot_{e}_1", n_d) for e in range(T)]
-    U = [S.sym(f"u_{e}_1", n_u) for e in range(T)]
+    count = T if build else 0
+    X0 = [S.sym(f"x_{e}_0", n_d) for e in range(count)]
+    X1 = [S.sym(f"x_{e}_1", n_d) for e in range(count)]
+    DX = [S.sym(f"xdot_{e}_1", n_d) for e in range(count)]
+    U = [S.sym(f"u_{e}_1", n_u) for e in range(count)]
     XF = S.sym("x_f", n_d)
 
     w, lbw, ubw, w0, cost = [], [], [], [], 0
@@ -216,11 +219,13 @@ def build_casadi(
     for e in range(T):
         lb, ub = (_box(b) for b in problem.bounds(e))
         gx, gdx, _, gu = (np.asarray(v, dtype=float).reshape(-1) for v in problem.initialpoint(e))
-        w += [X0[e], X1[e], DX[e], U[e]]
         # x[0,0] fixed to the initial condition, later copies x[e,0] free (Radau: continuity ties them)
         lbw += [x_init if e == 0 else np.full(n_d, -np.inf), lb[:n_d], lb[n_d : 2 * n_d], lb[2 * n_d :]]
         ubw += [x_init if e == 0 else np.full(n_d, np.inf), ub[:n_d], ub[n_d : 2 * n_d], ub[2 * n_d :]]
         w0 += [gx, gx, gdx, gu]
+        if not build:
+            continue
+        w += [X0[e], X1[e], DX[e], U[e]]
         nxt = XF if e == T - 1 else X0[e + 1]
         dae.append(f_res(X1[e], DX[e], U[e]))
         deriv.append(-DX[e] + (X1[e] - X0[e]) / float(h[e]))
@@ -236,10 +241,12 @@ def build_casadi(
     ubw.append(ub)
     w0.append(np.asarray(problem.initialpoint(T)[0], dtype=float).reshape(-1))
 
-    g = dae + deriv + cont if rows == "grouped" else [r for e in range(T) for r in (dae[e], deriv[e], cont[e])]
-    g_all = ca.vertcat(*g)
-    nlp = {"x": ca.vertcat(*w), "f": cost, "g": g_all}
-    solver = ca.nlpsol("robocop_compare", "ipopt", nlp, casadi_options(options))
+    solver, n_g = None, 3 * n_d * T
+    if build:
+        g = dae + deriv + cont if rows == "grouped" else [r for e in range(T) for r in (dae[e], deriv[e], cont[e])]
+        g_all = ca.vertcat(*g)
+        nlp = {"x": ca.vertcat(*w), "f": cost, "g": g_all}
+        solver, n_g = ca.nlpsol("robocop_compare", "ipopt", nlp, casadi_options(options)), int(g_all.shape[0])
     block = 2 * n_d + n_d + n_u  # x[e,0], x[e,1], xdot[e,1], u[e,1]
     starts = block * np.arange(T)
     x_index = np.column_stack([starts[:1] + np.arange(n_d)] + [s + n_d + np.arange(n_d) for s in starts])
@@ -249,23 +256,58 @@ def build_casadi(
         np.concatenate(w0),
         np.concatenate(lbw),
         np.concatenate(ubw),
-        int(g_all.shape[0]),
+        n_g,
         times,
         x_index,
         u_index.reshape(n_u, T),
     )
 
 
+def build_casadi_mapped(
+    problem: Any, residual: Callable, running_cost: Callable, options: dict[str, Any], rows: str = "grouped"
+) -> CasadiNLP:
+    """The NLP of :func:`build_casadi` (same variables, rows and order, ``rows="grouped"``) built the fast way a
+    CasADi user would write it: the decision variables as one SX matrix (a column per element), the residual and
+    running cost as Functions ``map``-ped over the elements, so the graph is built without a Python loop per
+    element (only the bounds and guess still are).  The stricter baseline for the time to solution."""
+    import casadi as ca
+
+    if rows != "grouped":
+        raise ValueError("build_casadi_mapped writes the grouped row order only")
+    plain = build_casadi(problem, residual, running_cost, options, build=False)
+    n_d, _, n_u, _, _, T, times, *_ = problem.get_info()
+    h = np.diff(np.asarray(times, dtype=float))
+    xs, dxs, us = ca.SX.sym("x", n_d), ca.SX.sym("xdot", n_d), ca.SX.sym("u", n_u)
+    f_res = ca.Function("residual", [xs, dxs, us], [ca.vertcat(residual(xs, dxs, us))])
+    f_cost = ca.Function("running_cost", [xs, us], [running_cost(xs, us)])
+    W, XF = ca.SX.sym("w", 3 * n_d + n_u, T), ca.SX.sym("x_f", n_d)
+    X0, X1, DX, U = W[:n_d, :], W[n_d : 2 * n_d, :], W[2 * n_d : 3 * n_d, :], W[3 * n_d :, :]
+    dae = f_res.map(T)(X1, DX, U)
+    deriv = -DX + (X1 - X0) / ca.repmat(ca.DM(h).T, n_d, 1)
+    cont = -ca.horzcat(X0[:, 1:], XF) + X1
+    cost = ca.dot(ca.DM(h), f_cost.map(T)(X1, U).T)
+    g = ca.vertcat(ca.vec(dae), ca.vec(deriv), ca.vec(cont))
+    nlp = {"x": ca.vertcat(ca.vec(W), XF), "f": cost, "g": g}
+    plain.solver = ca.nlpsol("robocop_compare", "ipopt", nlp, casadi_options(options))
+    return plain
+
+
 _CASADI_STATUS = {"Solve_Succeeded": "optimal", "Solved_To_Acceptable_Level": "acceptable"}
 
 
 def run_casadi(
-    factory: Callable[[], Any], residual: Callable, running_cost: Callable, options: dict[str, Any], **build: str
+    factory: Callable[[], Any],
+    residual: Callable,
+    running_cost: Callable,
+    options: dict[str, Any],
+    builder: Callable | None = None,
+    **build: str,
 ) -> Run:
-    """Build :func:`build_casadi`'s NLP for ``factory()`` (``build``: its ``symbolic``, ``rows``), solve it
-    with CasADi's Ipopt, read it back."""
+    """Build :func:`build_casadi`'s NLP for ``factory()`` (``build``: its ``symbolic``, ``rows``; ``builder``:
+    another function of the same arguments, e.g. :func:`build_casadi_mapped`), solve it with CasADi's Ipopt,
+    read it back."""
     start = time.perf_counter()
-    nlp = build_casadi(factory(), residual, running_cost, options, **build)
+    nlp = (builder or build_casadi)(factory(), residual, running_cost, options, **build)
     built = time.perf_counter()
     sol = nlp.solver(x0=nlp.w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=0.0, ubg=0.0)
     solved = time.perf_counter()
