@@ -90,17 +90,18 @@ def _row(case, route, run, round_):
     return {"case": case, "route": route, "round": round_, **run_numbers(run)}
 
 
-def maze_harness(repeats: int) -> list[dict]:
+def maze_harness(repeats: int, routes: tuple[str, ...] = ("compiled", "expressions")) -> list[dict]:
+    """Round 0 (warm-up) and ``repeats`` timed rounds of each of our ``routes`` and CasADi, interleaved."""
     harness = comparisons_harness()
     residual, running_cost = maze_casadi(MazeGP(1, folder=MAZE))
     rows = []
     for r in range(repeats + 1):
-        for route, compiled in (("compiled", True), ("expressions", False)):
+        for route, compiled in ((route, route == "compiled") for route in routes):
             run = harness.run_robocop(lambda c=compiled: MazeGP(1, folder=MAZE, compiled=c), OPTIONS)
             rows.append(_row("maze ring 1, Radau K=1 (harness)", route, run, r))
         run = harness.run_casadi(lambda: MazeGP(1, folder=MAZE), residual, running_cost, OPTIONS)
         rows.append(_row("maze ring 1, Radau K=1 (harness)", "CasADi", run, r))
-        print(" ".join(f"{x['route']} {x['ipopt_s']:.3f}s" for x in rows[-3:]), flush=True)
+        print(" ".join(f"{x['route']} {x['ipopt_s']:.3f}s" for x in rows[-len(routes) - 1 :]), flush=True)
     return rows
 
 

@@ -1,0 +1,183 @@
+"""Issue 18's table, "performance, round two", reproduced with CasADi side by side in one process.
+
+    python benchmarks/round_two.py [--quick] [--skip-large] [--repeats 3] [--parts oneshot resolve maze delta]
+        [--out comparisons/results]
+
+Rows (every way of a row interleaved in this process, the order rotating per round; medians):
+
+* one-shot solves (``oneshot``): pendulum N = 100 / 1000 / 10000, the chain of 5 / 10 / 20 / 40 masses, the
+  two-link arm (``benchmarks/oneshot_phases.py``'s cases and phases, through ``comparisons/harness.py``: the
+  same NLP on both sides, tol 1e-6, MUMPS).  Time to solution is wall clock from the problem object to the
+  trajectory as DataFrames on both sides; ours is ``prc.transcribe`` + ``prc.solve`` (.nl write, the ipopt
+  process, the ``.sol`` read, the Result), CasADi's the symbols, ``nlpsol`` (its AD) and the call.  Two CasADi
+  builds: ``CasADi`` (``harness.build_casadi``, a Python loop over the elements as CasADi's direct-collocation
+  example; the baseline of every earlier table) and ``CasADi mapped`` (``harness.build_casadi_mapped``: the same
+  NLP from mapped Functions, CasADi's fastest build).  "outside Ipopt" is the time to solution minus Ipopt's
+  own CPU time (with function evaluations) on each side.
+* ``resolve``: pendulum N = 40, a new θ0, primal–dual warm start (``benchmarks/persistent_driver.py``'s
+  ``resolve_case``: ours live and by files against CasADi's warm re-solve).
+* ``maze``: ring 1 of the maze (GP dynamics) compiled, Ipopt's own time and time to solution against CasADi
+  (``benchmarks/learned_compiled.py``'s ``maze_harness``).
+* ``delta``: pushing with slipping, the default δ loop (live) against the one-run reference settings
+  (``persistent_driver.delta_loop_case``).
+
+``--quick``: pendulum N = 100, chain 5 and the arm, one round without warm-up, 5 re-solves, one δ loop, the maze
+left out unless named in ``--parts``.  ``--skip-large``: without pendulum N = 10000 and chain 40 (the slowest).
+Writes ``round_two.md`` and ``round_two.csv`` (every run) to ``--out``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the issue's measurements: one thread on both sides
+
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import pandas as pd  # noqa: E402
+from common import RESULTS, md_table  # noqa: E402
+from oneshot_phases import arm_case, chain_case, interleaved, pendulum_case  # noqa: E402
+
+WAYS = ("pyomo_robocop", "CasADi", "CasADi mapped")
+LARGE = ("pendulum N=10000", "chain n=40")
+
+
+def oneshot_cases(quick: bool, skip_large: bool) -> dict:
+    cases = {f"pendulum N={T}": pendulum_case(T) for T in ((100,) if quick else (100, 1000, 10000))}
+    cases.update({f"chain n={n}": chain_case(n) for n in ((5,) if quick else (5, 10, 20, 40))})
+    cases["arm"] = arm_case()
+    return {k: v for k, v in cases.items() if not (skip_large and k in LARGE)}
+
+
+def oneshot_rows(runs: pd.DataFrame) -> list[dict]:
+    """One table row per one-shot case: medians per way, paired ratios ours / each CasADi build."""
+    out = []
+    for case, group in runs[runs["repeat"] >= 0].groupby("case", sort=False):
+        by = {way: g.set_index("repeat") for way, g in group.groupby("tool")}
+        ours = by["pyomo_robocop"]
+        row = {"case": case, "rounds": len(ours), "ours [s]": ours["total"].median()}
+        for way in WAYS[1:]:
+            row[f"{way} [s]"] = by[way]["total"].median()
+            row[f"ours / {way}"] = statistics.median(ours["total"] / by[way]["total"])
+        row["outside Ipopt ours [s]"] = (ours["total"] - ours["ipopt"]).median()
+        row["outside Ipopt CasADi [s]"] = (by["CasADi"]["total"] - by["CasADi"]["ipopt"]).median()
+        row["Ipopt ours / CasADi"] = statistics.median(ours["ipopt"] / by["CasADi"]["ipopt"])
+        row["J rel. diff"] = float((ours["objective"] / by["CasADi"]["objective"] - 1).abs().max())
+        row["iterations"] = f"{int(ours['iterations'].iloc[0])} / {int(by['CasADi']['iterations'].iloc[0])}"
+        out.append(row)
+    return out
+
+
+def resolve_rows(df: pd.DataFrame) -> list[dict]:
+    med = df.groupby("way")["seconds"].median()
+    rows = []
+    for way in ("live", "files"):
+        ratios = df.pivot(index="repeat", columns="way", values="seconds")
+        rows.append(
+            {"case": f"re-solve pendulum N=40, warm ({way})", "rounds": df["repeat"].nunique(),
+             "ours [s]": med[way], "CasADi [s]": med["casadi"],
+             "ours / CasADi": statistics.median(ratios[way] / ratios["casadi"]),
+             "iterations": f"{int(df[df['way'] == way]['iterations'].median())} / "
+             f"{int(df[df['way'] == 'casadi']['iterations'].median())}"}
+        )  # fmt: skip
+    return rows
+
+
+def maze_rows(df: pd.DataFrame) -> list[dict]:
+    timed = df[df["round"] > 0].pivot(index="round", columns="route")
+    ours, theirs = timed.xs("compiled", axis=1, level=1), timed.xs("CasADi", axis=1, level=1)
+    return [
+        {"case": "maze ring 1 (GP), Ipopt's time", "rounds": len(ours), "ours [s]": ours["ipopt_s"].median(),
+         "CasADi [s]": theirs["ipopt_s"].median(), "ours / CasADi": (ours["ipopt_s"] / theirs["ipopt_s"]).median(),
+         "Ipopt ours / CasADi": (ours["ipopt_s"] / theirs["ipopt_s"]).median(),
+         "J rel. diff": float((ours["objective"] / theirs["objective"] - 1).abs().max())},
+        {"case": "maze ring 1 (GP), time to solution", "rounds": len(ours), "ours [s]": ours["total_s"].median(),
+         "CasADi [s]": theirs["total_s"].median(),
+         "ours / CasADi": (ours["total_s"] / theirs["total_s"]).median()},
+    ]  # fmt: skip
+
+
+def delta_rows(df: pd.DataFrame) -> list[dict]:
+    med = df.groupby("way")[["seconds", "iterations", "processes", "later_step_overhead"]].median()
+    pairs = df.pivot(index="repeat", columns="way", values="seconds")
+    return [
+        {"case": "pushing with slipping, δ loop (live) / one-run reference", "rounds": len(pairs),
+         "ours [s]": med.loc["live", "seconds"], "reference [s]": med.loc["reference", "seconds"],
+         "ours / reference": statistics.median(pairs["live"] / pairs["reference"]),
+         "iterations": f"{int(med.loc['live', 'iterations'])} / {int(med.loc['reference', 'iterations'])}",
+         "note": f"{int(med.loc['live', 'processes'])} processes; later steps Ipopt + "
+         f"{1e3 * med.loc['live', 'later_step_overhead']:.1f} ms"}
+    ]  # fmt: skip
+
+
+def measure(args: argparse.Namespace) -> tuple[list[dict], list[pd.DataFrame]]:
+    repeats = 1 if args.quick else args.repeats
+    rows, frames = [], []
+    if "oneshot" in args.parts:
+        runs = []
+        for case, (factory, residual, cost) in oneshot_cases(args.quick, args.skip_large).items():
+            runs += interleaved(case, factory, residual, cost, repeats, ways=WAYS, warmup=0 if args.quick else 1)
+            print(f"{case}: done", flush=True)
+        frames.append(pd.DataFrame(runs).assign(part="oneshot"))
+        rows += oneshot_rows(frames[-1])
+    if "resolve" in args.parts:
+        from persistent_driver import resolve_case
+
+        frames.append(resolve_case(5 if args.quick else 50).assign(part="resolve"))
+        rows += resolve_rows(frames[-1])
+    if "maze" in args.parts and not (args.quick and "maze" not in args.named_parts):
+        from learned_compiled import maze_harness
+
+        frames.append(pd.DataFrame(maze_harness(repeats, routes=("compiled",))).assign(part="maze"))
+        rows += maze_rows(frames[-1])
+    if "delta" in args.parts:
+        from persistent_driver import delta_loop_case
+
+        frames.append(delta_loop_case(1 if args.quick else args.repeats).assign(part="delta"))
+        rows += delta_rows(frames[-1])
+    return rows, frames
+
+
+def markdown(rows: list[dict], args: argparse.Namespace) -> str:
+    table = pd.DataFrame(rows)
+    for col in table.columns:
+        if table[col].dtype.kind == "f":
+            digits = "{:.2f}×" if "/" in col else "{:.1e}" if "diff" in col else "{:.4g}"
+            table[col] = table[col].map(lambda v, d=digits: "" if pd.isna(v) else d.format(v))
+    table = table.fillna("")
+    return (
+        "# Performance, round two (issue 18): ours against CasADi 3.8\n\n"
+        f"Machine: {platform.node()} ({os.cpu_count()} vCPU, shared with other agents: noisy), load "
+        f"{os.getloadavg()[0]:.1f} at the end, OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
+        f"{'--quick, ' if args.quick else ''}every way of a row interleaved in one process, medians, ratios = "
+        "medians of per-round ratios.  What each clock holds: `benchmarks/round_two.py`'s docstring.\n\n"
+        + md_table(table, index=False)
+        + "\n"
+    )
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes, one round")
+    parser.add_argument("--skip-large", action="store_true", help="without pendulum N=10000 and chain 40")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--parts", nargs="+", choices=["oneshot", "resolve", "maze", "delta"])
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    args = parser.parse_args(argv)
+    args.named_parts = args.parts or []
+    args.parts = args.parts or ["oneshot", "resolve", "maze", "delta"]
+    rows, frames = measure(args)
+    text = markdown(rows, args)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "round_two.md").write_text(text)
+    runs = pd.concat(frames, ignore_index=True)
+    runs.to_csv(args.out / "round_two.csv", index=False)
+    print(text)
+    return runs
+
+
+if __name__ == "__main__":
+    main()
