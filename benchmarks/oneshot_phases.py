@@ -18,6 +18,30 @@ DataFrames, after imports, on both sides (``harness.run_robocop`` / ``harness.ru
   Ipopt's own time), ``ipopt`` (``stats()['t_proc_total']``), ``result`` (solution as DataFrames).
 
 Writes ``oneshot_phases.md`` and ``oneshot_phases.csv`` (every run) to ``--out``.
+
+Measured (2026-12-18, this 2-vCPU VM shared with two other agents, load 1.2-2.5; issue 18 part 4):
+
+* Before any lever, medians of 5 pairs (ms, ours | CasADi): pendulum N=100 total 211 | 242 (0.86×): build 55,
+  discretise 12, nl_write 51, process − ipopt 21, ipopt 41, read_back 16, result 13 | build 189 (nlpsol 56 of
+  it), ipopt 50, rest 3; chain 5: 433 | 495 (0.89×): nl_write 139, process − ipopt 34, read_back 23; arm: 355 |
+  360 (0.95×): nl_write 65, process − ipopt 31, read_back 13.  Against the harness's CasADi build the three are
+  already ≤ 1.0×; against ``harness.build_casadi_mapped`` (CasADi's fastest build, ~70 ms for pendulum N=100)
+  the pendulum is not: Pyomo's model build and NL writer alone (~100 ms) exceed CasADi's whole build.
+* Kept: the ``.sol`` read into arrays (``pyomo_robocop.solve.sol_file``) and the writer's symbol map made only
+  for Pyomo's reader: read-back 14.6 → 8.7 ms (pendulum), 36.5 → 18.2 ms (chain 5), 23 → 19 ms (arm), 7
+  interleaved rounds at load 2.5; the load itself 7.6 → 3.8, 14.8 → 4.6, 7.6 → 5.5 ms (38 → 7 ms on the chain
+  with the warm-start suffixes); the symbol map was 1.5 ms (pendulum) and 15 ms (chain).
+* Measured and dropped: the writer's ``file_determinism`` NONE (same bytes, no gain: 1.00× pendulum),
+  the garbage collector paused during the transcription (0.97-1.00×), the persistent driver for a single
+  solve (its first solve writes the file and runs by files: 0.89-1.07×, noise), and for the ipopt process
+  alone (40 alternations) ``MALLOC_TOP_PAD_`` 0.95-0.98× (page faults 1151 → 994, ~3 ms), ``LD_BIND_NOW``
+  1.02×, ``mumps_mem_percent`` 100 1.03×.  The process: ``ipopt`` is dynamically linked (LAPACK, BLAS,
+  gfortran, ASL, libstdc++) but its loader takes ~0.3 ms (``LD_DEBUG=statistics``); ``ipopt -v`` 7.9 ms against
+  1.4 ms for ``/bin/true``; on pendulum N=100 the executable runs ~60 ms wall for Ipopt's 17 ms of reported CPU
+  time: its user time 29 ms and system time 16.5 ms (page faults; 1329 ``getrusage`` calls of Ipopt 3.11's
+  timers), ASL's read of the text ``.nl`` ~18 % of its samples (``perf``).  Ipopt 3.11's "Total CPU secs"
+  count user time only, CasADi's ``t_proc_total`` the process's CPU time, so "outside Ipopt" is a little
+  larger on our side by construction.
 """
 
 from __future__ import annotations
@@ -40,8 +64,13 @@ harness = comparisons_harness()
 OPTIONS = {"tol": 1e-6}
 
 
+HORIZON = 5.0  # s, of the pendulum family: N = 100 is the notebook's element width (0.05 s), larger N finer grids
+
+
 def pendulum_case(T: int) -> tuple[Callable, Callable, Callable]:
-    """(factory, residual, running cost) of the comparison notebook's pendulum on ``T`` elements."""
+    """(factory, residual, running cost) of the comparison notebook's pendulum on ``T`` elements over
+    :data:`HORIZON` (a longer horizon at the same width is another problem: N = 1000 at 0.05 s takes 633
+    iterations on both sides)."""
     import casadi as ca
 
     P = InvertedPendulum()
@@ -52,7 +81,7 @@ def pendulum_case(T: int) -> tuple[Callable, Callable, Callable]:
     def cost(x, u):
         return (x[0] - ca.pi) ** 2 + x[1] ** 2 + 0.01 * u[0] ** 2
 
-    return (lambda: InvertedPendulum(T=T)), residual, cost
+    return (lambda: InvertedPendulum(T=T, dt=HORIZON / T)), residual, cost
 
 
 def chain_case(n: int) -> tuple[Callable, Callable, Callable]:

@@ -21,9 +21,11 @@ Rows (every way of a row interleaved in this process, the order rotating per rou
 * ``delta``: pushing with slipping, the default δ loop (live) against the one-run reference settings
   (``persistent_driver.delta_loop_case``).
 
-``--quick``: pendulum N = 100, chain 5 and the arm, one round without warm-up, 5 re-solves, one δ loop, the maze
-left out unless named in ``--parts``.  ``--skip-large``: without pendulum N = 10000 and chain 40 (the slowest).
-Writes ``round_two.md`` and ``round_two.csv`` (every run) to ``--out``.
+The pendulum family keeps the horizon of N = 100 (5 s) and refines the grid.  ``--quick``: pendulum N = 100,
+chain 5 and the arm, one round without warm-up, 5 re-solves, one δ loop, the maze left out unless named in
+``--parts``.  ``--skip-large``: without pendulum N = 10000 and chain 40 (the slowest); ``--cases``: only the
+one-shot cases named.  Writes ``round_two.md`` and ``round_two.csv`` (every run) to ``--out``; ``--table-from
+CSV`` writes the table of an earlier run's ``round_two.csv`` without running anything.
 """
 
 from __future__ import annotations
@@ -45,11 +47,12 @@ WAYS = ("pyomo_robocop", "CasADi", "CasADi mapped")
 LARGE = ("pendulum N=10000", "chain n=40")
 
 
-def oneshot_cases(quick: bool, skip_large: bool) -> dict:
+def oneshot_cases(quick: bool, skip_large: bool, names: list[str] | None = None) -> dict:
+    """The one-shot cases to run (``names``: only these, e.g. ``"chain n=40"``)."""
     cases = {f"pendulum N={T}": pendulum_case(T) for T in ((100,) if quick else (100, 1000, 10000))}
     cases.update({f"chain n={n}": chain_case(n) for n in ((5,) if quick else (5, 10, 20, 40))})
     cases["arm"] = arm_case()
-    return {k: v for k, v in cases.items() if not (skip_large and k in LARGE)}
+    return {k: v for k, v in cases.items() if not (skip_large and k in LARGE) and (not names or k in names)}
 
 
 def oneshot_rows(runs: pd.DataFrame) -> list[dict]:
@@ -113,32 +116,58 @@ def delta_rows(df: pd.DataFrame) -> list[dict]:
     ]  # fmt: skip
 
 
-def measure(args: argparse.Namespace) -> tuple[list[dict], list[pd.DataFrame]]:
+SUMMARIES = {"oneshot": oneshot_rows, "resolve": resolve_rows, "maze": maze_rows, "delta": delta_rows}
+# the issue's targets: the row's case → (the ratio column it is read from, its limit)
+TARGETS = {
+    "pendulum N=100": ("ours / CasADi", 1.0),
+    "chain n=5": ("ours / CasADi", 1.0),
+    "arm": ("ours / CasADi", 1.0),
+    "chain n=20": ("ours / CasADi", 1.2),
+    "re-solve pendulum N=40, warm (live)": ("ours / CasADi", 1.0),
+    "maze ring 1 (GP), Ipopt's time": ("ours / CasADi", 1.0),
+    "pushing with slipping, δ loop (live) / one-run reference": ("ours / reference", 1.5),
+}
+
+
+def summarise(runs: pd.DataFrame) -> list[dict]:
+    """The table's rows from every run (``round_two.csv``), part by part, with the targets and whether they
+    are met (for the one-shot cases also against the mapped CasADi build)."""
+    rows = []
+    for part, summary in SUMMARIES.items():
+        sub = runs[runs["part"] == part].dropna(axis=1, how="all")
+        rows += summary(sub) if len(sub) else []
+    for row in rows:
+        if row["case"] in TARGETS:
+            column, limit = TARGETS[row["case"]]
+            row["target"] = f"≤ {limit:.1f}×"
+            row["met"] = "yes" if row[column] <= limit else "no"
+            if "ours / CasADi mapped" in row:
+                row["met"] += f" (vs mapped: {'yes' if row['ours / CasADi mapped'] <= limit else 'no'})"
+    return rows
+
+
+def measure(args: argparse.Namespace) -> list[pd.DataFrame]:
     repeats = 1 if args.quick else args.repeats
-    rows, frames = [], []
+    frames = []
     if "oneshot" in args.parts:
         runs = []
-        for case, (factory, residual, cost) in oneshot_cases(args.quick, args.skip_large).items():
+        for case, (factory, residual, cost) in oneshot_cases(args.quick, args.skip_large, args.cases).items():
             runs += interleaved(case, factory, residual, cost, repeats, ways=WAYS, warmup=0 if args.quick else 1)
             print(f"{case}: done", flush=True)
         frames.append(pd.DataFrame(runs).assign(part="oneshot"))
-        rows += oneshot_rows(frames[-1])
     if "resolve" in args.parts:
         from persistent_driver import resolve_case
 
         frames.append(resolve_case(5 if args.quick else 50).assign(part="resolve"))
-        rows += resolve_rows(frames[-1])
     if "maze" in args.parts and not (args.quick and "maze" not in args.named_parts):
         from learned_compiled import maze_harness
 
         frames.append(pd.DataFrame(maze_harness(repeats, routes=("compiled",))).assign(part="maze"))
-        rows += maze_rows(frames[-1])
     if "delta" in args.parts:
         from persistent_driver import delta_loop_case
 
         frames.append(delta_loop_case(1 if args.quick else args.repeats).assign(part="delta"))
-        rows += delta_rows(frames[-1])
-    return rows, frames
+    return frames
 
 
 def markdown(rows: list[dict], args: argparse.Namespace) -> str:
@@ -166,15 +195,19 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--parts", nargs="+", choices=["oneshot", "resolve", "maze", "delta"])
     parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--cases", nargs="+", help='only these one-shot cases, e.g. "chain n=40"')
+    parser.add_argument("--table-from", type=Path, help="no runs: the table from this round_two.csv")
     args = parser.parse_args(argv)
     args.named_parts = args.parts or []
     args.parts = args.parts or ["oneshot", "resolve", "maze", "delta"]
-    rows, frames = measure(args)
-    text = markdown(rows, args)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.table_from is not None:
+        runs = pd.read_csv(args.table_from)
+    else:
+        runs = pd.concat(measure(args), ignore_index=True)
+        runs.to_csv(args.out / "round_two.csv", index=False)
+    text = markdown(summarise(runs), args)
     (args.out / "round_two.md").write_text(text)
-    runs = pd.concat(frames, ignore_index=True)
-    runs.to_csv(args.out / "round_two.csv", index=False)
     print(text)
     return runs
 
