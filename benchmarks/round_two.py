@@ -26,6 +26,22 @@ chain 5 and the arm, one round without warm-up, 5 re-solves, one δ loop, the ma
 ``--parts``.  ``--skip-large``: without pendulum N = 10000 and chain 40 (the slowest); ``--cases``: only the
 one-shot cases named.  Writes ``round_two.md`` and ``round_two.csv`` (every run) to ``--out``; ``--table-from
 CSV`` writes the table of an earlier run's ``round_two.csv`` without running anything.
+
+Measured (2026-12-18, ``comparisons/results/round_two.md``; this 2-vCPU VM shared with two other agents, load
+2.2-4.9 during the run: absolute times ~1.5-2× a quiet machine's, ratios interleaved; 3 rounds after a warm-up,
+1 round for pendulum N = 1000 / 10000 and chain 40):
+
+* Small one-shot solves against the harness's CasADi: pendulum N = 100 0.91×, chain 5 0.87×, arm 0.92×
+  (target ≤ 1.0×: met); against CasADi's mapped build 1.57×, 1.10×, 1.12× (not met).  What stands in the
+  way there is Pyomo's side of the build, not Ipopt or the process: on pendulum N = 100 (quiet machine,
+  ``benchmarks/oneshot_phases.py``) the model build 55 ms + transcription 12 ms + Pyomo's NL writer 40-50 ms
+  against the mapped CasADi's whole build of ~70 ms; the ipopt process costs ~20 ms beyond Ipopt's own
+  time, the ``.sol`` read ~9 ms and the Result ~13 ms.
+* Chain 20: 1.31× (target ≤ 1.2× not met; 1.16× against the mapped build): Ipopt's own time is 0.91× CasADi's,
+  but the time outside Ipopt is 3.4 s against CasADi's 3.1 s — the Pyomo model and writer of 82 states × 40
+  elements.  Chain 40: 0.40× (Ipopt's time 0.27×: ours orders MUMPS by AMD from 128 variables per point).
+* Re-solve (live) 2.02× and the pushing δ loop 2.41× the one-run reference: not met (issue 18 part 1's
+  closing note says why); maze ring 1 Ipopt's time 0.18× (met).
 """
 
 from __future__ import annotations
@@ -171,6 +187,9 @@ def measure(args: argparse.Namespace) -> list[pd.DataFrame]:
 
 
 def markdown(rows: list[dict], args: argparse.Namespace) -> str:
+    load = f"load {os.getloadavg()[0]:.1f} at the end"
+    if args.table_from is not None:
+        load = f"table of {args.table_from.name} (the load during its runs: this script's docstring)"
     table = pd.DataFrame(rows)
     for col in table.columns:
         if table[col].dtype.kind == "f":
@@ -179,8 +198,8 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
     table = table.fillna("")
     return (
         "# Performance, round two (issue 18): ours against CasADi 3.8\n\n"
-        f"Machine: {platform.node()} ({os.cpu_count()} vCPU, shared with other agents: noisy), load "
-        f"{os.getloadavg()[0]:.1f} at the end, OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
+        f"Machine: {platform.node()} ({os.cpu_count()} vCPU, shared with other agents: noisy), {load}, "
+        f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
         f"{'--quick, ' if args.quick else ''}every way of a row interleaved in one process, medians, ratios = "
         "medians of per-round ratios.  What each clock holds: `benchmarks/round_two.py`'s docstring.\n\n"
         + md_table(table, index=False)
