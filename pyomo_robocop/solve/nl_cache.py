@@ -43,6 +43,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -137,7 +138,7 @@ class NlCache:
             with open(path, "w", newline="") as fh:
                 fh.writelines(pieces)
             self.last_write = "cached"
-            nl = NlFile(self._symbol_map, self._cached["variables"], [], "cached")
+            nl = NlFile(self._symbol_map, self._cached["variables"], [], "cached", rows=self._cached["rows"])
         nl.seconds = time.perf_counter() - start
         return nl
 
@@ -145,7 +146,8 @@ class NlCache:
         self._model_vars = None  # walk the model's variables afresh for this write's fingerprint
         fingerprint = self._fingerprint()
         text, info = write_with_pyomo(self.model, self._writer, self._config, path)
-        self._symbol_map = nl_symbol_map(self._writer, info)
+        # made from info alone, once, when a load through Pyomo's reader needs it (the live route never does)
+        self._symbol_map = lru_cache(maxsize=1)(partial(nl_symbol_map, self._writer, info))
         self._cached = None
         try:
             self._check_value_params(info)
@@ -153,7 +155,7 @@ class NlCache:
         except (Changed, ValueError, IndexError) as why:
             self._cached = None
             self.last_reason = f"not cacheable: {why}"
-        return NlFile(self._symbol_map, info.variables, libraries(info), "full")
+        return NlFile(self._symbol_map, info.variables, libraries(info), "full", rows=info.constraints)
 
     def _check_value_params(self, info: Any) -> None:
         """Refuse the cache when a value it rewrites only in the relaxation's row bounds (δ) appears anywhere
