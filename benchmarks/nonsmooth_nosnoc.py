@@ -8,7 +8,11 @@ with Σh fixed per control stage, nosnoc's ``use_fesd``, both with the step equi
 l2_relaxed_scaled).  Each tool runs its own homotopy with a complementarity tolerance of 1e-6 (nosnoc's
 ``comp_tol``, our ``tol``); nosnoc's other options are its defaults.
 
-Printed per case: J, the complementarity residual (each tool's own measure), the switching times against the
+Each case runs three ways (see :func:`solve_ours`): ours with the package's defaults, ours with nosnoc's recipe
+restated (``preset="nosnoc"`` and its formulation choices), and nosnoc.
+
+Printed per case: J, the complementarity residual max G·H (nosnoc's ``comp_res``; the polished rows of ours
+reach ~1e-15), the number of NLP solves and Ipopt iterations, the switching times against the
 controls re-simulated by scipy's event-detecting ``solve_ivp`` (the motor's two sign changes of v1), the
 final-state error of the re-simulation (motor: ‖x(t_f) − x*‖), the first-second error (cart-pole: max over
 the element boundaries t ≤ 1 s of ‖x_sim − x‖), wall times (build + solve) and the ratio ours/nosnoc.  The
@@ -48,27 +52,42 @@ TOL = 1e-6
 
 
 # -- ours ---------------------------------------------------------------------------------------------------------
-def solve_ours(problem: str, setting: str, stages: int) -> dict[str, Any]:
-    """Our solution: J, residual, element boundaries, boundary states, stage controls, θ₊ per element."""
+def solve_ours(problem: str, setting: str, stages: int, recipe: str = "default") -> dict[str, Any]:
+    """Our solution: J, residual, element boundaries, boundary states, stage controls, θ₊ per element.
+
+    ``recipe`` "default": the package's defaults (the δ loop's automatic δ0, warm starts with multipliers,
+    ``tol`` on both residual measures, polishing; θ = λ = 0; FESD's pairs form); "nosnoc": nosnoc's own choices
+    restated — ``preset="nosnoc"`` (σ0 = 1, ×0.1, primal start only, adaptive μ, stop on max G·H ≤ tol, no
+    polishing), its start θ = λ = ½, μ = 1, FESD's summed cross complementarity (its
+    SUM_LAMBDAS_COMPLEMENT_WITH_EVERY_THETA) and no cross pairs on the fixed Radau grid (nosnoc has none there)."""
     _, per_stage, tf, *_ = PROBLEMS[problem]
     ncp, fesd = SETTINGS[setting]
+    nosnoc_like = recipe == "nosnoc"
     start = time.perf_counter()
     build = ns.motor_friction_ocp if problem == "motor" else ns.cartpole_friction_ocp
-    tr = build(stages, per_stage, tf).transcribe("radau", ncp)
+    tr = build(stages, per_stage, tf, start="uniform" if nosnoc_like else "zero").transcribe("radau", ncp)
     if fesd:
-        pe.TransformationFactory("robocop.fesd").apply_to(tr.model, elements_per_group=per_stage)
-    res = prc.solve_ocp_mpcc(tr, tol=TOL, progress=False)
+        cross = "sum" if nosnoc_like else "pairs"
+        pe.TransformationFactory("robocop.fesd").apply_to(
+            tr.model, elements_per_group=per_stage, cross_complementarity=cross
+        )
+    elif nosnoc_like and tr.block.component("cc_cross") is not None:
+        tr.block.cc_cross.deactivate()
+    res = prc.solve_ocp_mpcc(tr, tol=TOL, progress=False, preset="nosnoc" if nosnoc_like else None)
     seconds = time.perf_counter() - start
     record = get_fesd(tr.model)
     boundaries = record.boundaries if record else np.linspace(0.0, tf, stages * per_stage + 1)
     theta = res.algebraic.groupby("element")["friction_theta0"].mean().to_numpy()
     J = res.objective - (record.equilibration_value() if record else 0.0)
     states = ns.boundary_states(res, PROBLEMS[problem][6]).to_numpy()
+    trace = res.info["trace"]
     return {
         "J": J,
-        "residual": res.info["residual"],
+        "residual": res.info["mpcc"].residual.product,
         "status": res.status,
         "seconds": seconds,
+        "solves": len(trace),
+        "iterations": int(trace["iterations"].fillna(0).sum()),
         "boundaries": boundaries,
         "states": states,
         "u": ns.stage_controls(res, "u", per_stage),
@@ -100,11 +119,14 @@ def solve_nosnoc(problem: str, setting: str, stages: int) -> dict[str, Any]:
     out = solver.solve()
     seconds = time.perf_counter() - start
     theta = np.array([np.asarray(t).ravel()[0] for t in out["theta_list"]])
+    iterations = [i for i in out["nlp_iter"] if i is not None]
     return {
         "J": float(out["cost_val"]),
         "residual": float(solver.problem.comp_res(out["w_sol"], solver.p_val)),
         "status": str(out["status"]),
         "seconds": seconds,
+        "solves": len(iterations),
+        "iterations": int(sum(iterations)),
         "boundaries": np.asarray(out["t_grid"], dtype=float),
         "states": np.asarray(out["x_traj"], dtype=float).reshape(-1, len(names)),
         "u": np.asarray(out["u_list"], dtype=float).ravel(),
@@ -151,21 +173,32 @@ def measures(problem: str, sol: dict[str, Any], stages: int) -> dict[str, float]
     return out
 
 
+TOOLS = {
+    "ours": solve_ours,
+    "ours (nosnoc recipe)": lambda problem, setting, stages: solve_ours(problem, setting, stages, "nosnoc"),
+    "nosnoc": solve_nosnoc,
+}
+
+
 def run(cases: list[tuple[str, str, int]], repeats: int) -> pd.DataFrame:
     rows = []
     for problem, setting, stages in cases:
-        times: dict[str, list[float]] = {"ours": [], "nosnoc": []}
+        times: dict[str, list[float]] = {tool: [] for tool in TOOLS}
         sols = {}
         for _ in range(repeats):  # interleaved
-            for tool, solve in (("ours", solve_ours), ("nosnoc", solve_nosnoc)):
+            for tool, solve in TOOLS.items():
                 sols[tool] = solve(problem, setting, stages)
                 times[tool].append(sols[tool]["seconds"])
+        case = []
         for tool, sol in sols.items():
             row = {"problem": problem, "setting": setting, "stages": stages, "tool": tool, "status": sol["status"]}
             row |= {"J": sol["J"], "residual": sol["residual"], "seconds": statistics.median(times[tool])}
-            rows.append(row | measures(problem, sol, stages))
-        rows[-2]["time ratio ours/nosnoc"] = rows[-2]["seconds"] / rows[-1]["seconds"]
-        print(pd.DataFrame(rows[-2:]).to_string(index=False), flush=True)
+            row |= {"solves": sol["solves"], "iterations": sol["iterations"]}
+            case.append(row | measures(problem, sol, stages))
+        for row in case[:-1]:
+            row["time ratio ours/nosnoc"] = row["seconds"] / case[-1]["seconds"]
+        rows += case
+        print(pd.DataFrame(case).to_string(index=False), flush=True)
     return pd.DataFrame(rows)
 
 

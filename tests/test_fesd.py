@@ -14,7 +14,9 @@ from pyomo.dae import ContinuousSet, DerivativeVar
 from pyomo.mpec import Complementarity, complements
 
 import pyomo_robocop as prc
+from pyomo_robocop._pyomo_compat import complementarity_arguments
 from pyomo_robocop.transform.fesd import FesdError, get_fesd
+from pyomo_robocop.transform.fesd_layout import side_value
 
 
 def block_ocp(T: int = 8, tf: float = 2.2, form: str = "stewart") -> prc.OCP:
@@ -128,6 +130,7 @@ def test_a_pyomo_dae_model_discretised_by_the_package(ipopt):
         ({"gamma": 0.0}, "gamma"),
         ({"step_equilibration": "magic"}, "step_equilibration"),
         ({"elements_per_group": 3}, "does not divide"),
+        ({"cross_complementarity": "all"}, "cross_complementarity"),
     ],
 )
 def test_bad_options(options, match):
@@ -147,3 +150,25 @@ def test_a_scheme_it_cannot_handle_and_a_model_without_pairs():
     with pytest.raises(FesdError, match="no complementarity pair"):
         pe.TransformationFactory("robocop.fesd").apply_to(ocp.transcribe().model)
     assert isinstance(FesdError("x"), prc.RobocopError)
+
+
+@pytest.mark.parametrize("ncp", [1, 2])
+def test_summed_cross_complementarity(ipopt, ncp):
+    """cross_complementarity="sum": one pair G(e, j) ⊥ ΣH(e) per point replaces the per-point, inner and
+    boundary pairs (n_s rows per pair and element); at the solution every original product is still 0 and the
+    switch lands on the boundary as with the pairs form."""
+    tr = block_ocp().transcribe("radau", ncp)
+    pe.TransformationFactory("robocop.fesd").apply_to(tr.model, cross_complementarity="sum")
+    blk = get_fesd(tr.model).block
+    active = [c for c in tr.model.component_data_objects(Complementarity, active=True)]
+    assert len(active) == len(blk.cross_sum) == 8 * ncp * 2  # elements × points × modes
+    assert len(blk.nu) == 7  # one lifted ν per element boundary of the group (the horizon)
+    cc = tr.block.cc
+    res = prc.solve_ocp_mpcc(tr, progress=False)
+    fesd = get_fesd(tr.model)
+    assert res.status == "optimal"
+    assert stick_time(fesd, res) == pytest.approx(1.0, abs=1e-5)
+    for cdata in cc.values():  # the deactivated per-point pairs hold too
+        assert not cdata.active
+        G, H = (pe.value(side_value(a)) for a in complementarity_arguments(cdata))
+        assert min(G, H) >= -1e-9 and G * H <= 1e-9

@@ -34,6 +34,7 @@ import numpy as np
 from pyomo_robocop.problem import ProblemError
 
 FORMS = ("stewart", "step")
+STARTS = ("zero", "uniform")
 
 
 def add_filippov(
@@ -43,11 +44,16 @@ def add_filippov(
     signs: Sequence[Sequence[float]],
     dynamics: Mapping[str, Sequence[Callable[[Any], Any]]],
     form: str = "stewart",
+    start: str = "zero",
 ) -> list[str]:
     """Declare the Filippov system on ``ocp`` in Stewart's or the step form (module docstring); returns the
-    names of the mode weights θ (Stewart) or of the step functions α (step)."""
+    names of the mode weights θ (Stewart) or of the step functions α (step).  ``start`` the initial guess of
+    Stewart's variables: ``"zero"`` θ = λ = μ = 0 (below), ``"uniform"`` θ = λ = 1/n_modes, μ = 1 (nosnoc's
+    guess, σ0/n with σ0 = 1)."""
     if form not in FORMS:
         raise ProblemError(f"{name}: form={form!r} is not one of {', '.join(FORMS)}")
+    if start not in STARTS or (form == "step" and start != "zero"):
+        raise ProblemError(f"{name}: start={start!r} is not one of {', '.join(STARTS)} (step form: 'zero')")
     S = np.asarray(signs, dtype=float)
     if S.ndim != 2 or S.shape[0] < 2 or not np.isin(S, (-1.0, 0.0, 1.0)).all():
         raise ProblemError(f"{name}: signs must be a -1/0/1 matrix, one row per mode (≥ 2 modes), got {signs!r}")
@@ -65,9 +71,10 @@ def add_filippov(
     # θ = λ = 0 at the start: the guess does not say which mode is active (a biactive pair), so the δ loop's
     # automatic δ0 starts loose (1); from θ = 1/n, λ = 0 it would start at 1e-4 and, on the friction cart-pole,
     # never leave the start point where static friction holds the cart (J = 6471.76 against 1259.95)
-    theta = [ocp.algebraic(f"{name}_theta{i}", lb=0.0, ub=1.0, init=0.0) for i in range(n_modes)]
-    lam = [ocp.algebraic(f"{name}_lambda{i}", lb=0.0, init=0.0) for i in range(n_modes)]
-    mu = ocp.algebraic(f"{name}_mu")
+    guess = 1.0 / n_modes if start == "uniform" else 0.0
+    theta = [ocp.algebraic(f"{name}_theta{i}", lb=0.0, ub=1.0, init=guess) for i in range(n_modes)]
+    lam = [ocp.algebraic(f"{name}_lambda{i}", lb=0.0, init=guess) for i in range(n_modes)]
+    mu = ocp.algebraic(f"{name}_mu", init=1.0 if start == "uniform" else 0.0)
 
     def indicator(v: Any, i: int) -> Any:
         values = _checked_values(name, switching, v, S.shape[1])

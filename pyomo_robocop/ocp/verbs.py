@@ -215,11 +215,13 @@ class OCP:
         signs: Any,
         dynamics: dict[str, list[Callable]],
         form: str = "stewart",
+        start: str = "zero",
     ):
         """Filippov dynamics (:mod:`pyomo_robocop.ocp.switched`): ``switching(v)`` the n_c switching functions,
         ``signs`` one row of signs per mode, ``dynamics`` {state: one function per mode}; ``form`` "stewart"
-        (mode weights θ) or "step" (step functions α of the c_j).  Returns the names of θ (or α)."""
-        return add_filippov(self, name, switching, signs, dynamics, form)
+        (mode weights θ) or "step" (step functions α of the c_j); ``start`` "zero" or "uniform" (Stewart's
+        initial guess).  Returns the names of θ (or α)."""
+        return add_filippov(self, name, switching, signs, dynamics, form, start)
 
     def complementarity(self, a: str, b: str):
         """0 ≤ a − lb_a ⊥ b − lb_b ≥ 0 for two algebraic variables (each measured from its lower bound)."""

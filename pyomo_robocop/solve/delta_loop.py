@@ -20,7 +20,7 @@ from pyomo_robocop.solve.certificate import unpolished
 from pyomo_robocop.solve.first_step import retry_delta, start_delta
 from pyomo_robocop.solve.in_run import DeltaRule, delta_environment, live_delta, read_delta_log
 from pyomo_robocop.solve.ipopt import IpoptRun
-from pyomo_robocop.solve.mpcc_options import first_delta
+from pyomo_robocop.solve.mpcc_options import first_delta, within_tol
 from pyomo_robocop.solve.mpcc_step import OK_STATUSES, LoopState, logger, record_step, run_step
 from pyomo_robocop.solve.polish import attempt_polish
 from pyomo_robocop.solve.warm_start import WARM_START, carry_multipliers, restore_point, save_point
@@ -147,19 +147,22 @@ def _finished(state: LoopState, run: IpoptRun, res: Residual, delta: float) -> b
     config = state.config
     tol = config.tol
     at_floor = delta <= config.delta_min * (1 + 1e-12)
-    if config.stop == "residual" and res <= tol:
-        state.stop(run.status, f"residual {res.value:.2e} <= tol {tol:.1e} at delta={delta:.3e}")
+    if config.stop == "residual" and within_tol(res, config):
+        what = "max G·H" if config.tol_measure == "product" else "residual"
+        state.stop(run.status, f"{what} {_measured(res, config):.2e} <= tol {tol:.1e} at delta={delta:.3e}")
         return True
     if config.stop == "delta_floor" and at_floor:
-        ok = res <= tol and run.status == "optimal"
+        ok = within_tol(res, config) and run.status == "optimal"
         state.stop(
             "optimal" if ok else "relaxed",
-            f"relaxed problem solved at the delta floor {delta:.3e}; residual {res.value:.2e} "
+            f"relaxed problem solved at the delta floor {delta:.3e}; residual {_measured(res, config):.2e} "
             f"{'<=' if ok else '>'} tol {tol:.1e}",
         )
         return True
     if config.stop == "residual" and at_floor:
-        state.stop("delta_floor", f"delta reached {config.delta_min:.1e}, residual {res.value:.2e} > tol")
+        state.stop(
+            "delta_floor", f"delta reached {config.delta_min:.1e}, residual {_measured(res, config):.2e} > tol"
+        )
         return True
     # the measured residual stalls where Ipopt's own feasibility tolerance, not δ, bounds the products
     history = state.history
@@ -170,6 +173,11 @@ def _finished(state: LoopState, run: IpoptRun, res: Residual, delta: float) -> b
             state.stop("optimal", f"residual stalled at {res.value:.2e}; polishing solve reached tol")
             return True
     return False
+
+
+def _measured(res: Residual, config: ConfigDict) -> float:
+    """The number ``tol`` bounds (``tol_measure``): max G·H, or the larger of the two measures."""
+    return res.product if config.tol_measure == "product" else res.value
 
 
 def run_in_one(state: LoopState, library: Path) -> None:
@@ -206,11 +214,11 @@ def run_in_one(state: LoopState, library: Path) -> None:
         state.stop("failed", reason + _where_left(state, run))
     else:
         state.good = save_point(model, state.variables, record.delta.value)
-        ok = res <= config.tol and run.status == "optimal"
+        ok = within_tol(res, config) and run.status == "optimal"
         state.stop(
             "optimal" if ok else "relaxed",
             f"one run with delta following mu, last delta {record.delta.value:.3e}; residual "
-            f"{res.value:.2e} {'<=' if ok else '>'} tol {config.tol:.1e}",
+            f"{_measured(res, config):.2e} {'<=' if ok else '>'} tol {config.tol:.1e}",
         )
 
 
@@ -233,8 +241,8 @@ def finish(state: LoopState) -> Residual:
         note = state.polish_note or "no polishing solve: stationarity undecided"
         state.certificate = unpolished(res, record.n_pairs, config.biactive_tol, note)
     state.certificate.residual_min, state.certificate.residual_product = res.min_residual, res.product
-    if state.status == "optimal" and not (res <= config.tol):
-        state.stop("failed", f"final residual {res.value:.2e} > tol {config.tol:.1e}")
+    if state.status == "optimal" and not within_tol(res, config):
+        state.stop("failed", f"final residual {_measured(res, config):.2e} > tol {config.tol:.1e}")
     retried = [note for note in state.notes if note.startswith("first step failed")]
     if retried:
         state.message += "; " + "; ".join(retried)

@@ -23,11 +23,20 @@ from pyomo_robocop.transform.complementarity import RELAXATIONS
 
 RULES = ("linear", "superlinear", "barrier", "barrier_in_run")
 STOPS = ("residual", "delta_floor")
+TOL_MEASURES = ("both", "product")
 PROGRESS_AFTER = 3.0  # seconds: with progress=None a line per outer step once the loop has run this long
 
 DEFAULT_IPOPT = {"tol": 1e-8, "bound_relax_factor": 0.0, "max_iter": 3000}
 # the reference mains' Ipopt options (spec §3.4): tol 1e-6 only, so Ipopt's default bound_relax_factor 1e-8
 REFERENCE_IPOPT = {"tol": 1e-6, "bound_relax_factor": 1e-8}
+
+# nosnoc 0.2's Ipopt settings for its NLPs (besides tol = comp_tol/100 and bound_relax_factor 0, as ours)
+NOSNOC_IPOPT = {
+    "mu_strategy": "adaptive",
+    "mu_oracle": "quality-function",
+    "warm_start_init_point": "no",
+    "mu_init": 0.1,
+}
 
 PRESETS: dict[str, dict[str, Any]] = {
     # PyRoboCOP's compl = 1 / compladapt = 1 mains: δ = delta_scale·max(1e-6, min(δ, μ)) from δ = 1, one run to
@@ -41,6 +50,16 @@ PRESETS: dict[str, dict[str, Any]] = {
         "in_run_fallback": True,
         "polish": False,
         "options": REFERENCE_IPOPT,
+    },
+    # nosnoc 0.2's homotopy: σ from 1 by ×0.1, each NLP started from the last point only (no multipliers,
+    # Ipopt's own mu_init 0.1, adaptive barrier update), stop when max G·H ≤ tol (its comp_tol), no polishing
+    "nosnoc": {
+        "rule": "linear",
+        "kappa": 0.1,
+        "delta0": 1.0,
+        "tol_measure": "product",
+        "polish": False,
+        "options": NOSNOC_IPOPT,
     },
 }
 
@@ -153,6 +172,12 @@ def _declare_delta(config: ConfigDict) -> None:
 def _declare_stop(config: ConfigDict) -> None:
     add = config.declare
     add("tol", ConfigValue(1e-8, _positive_finite, "complementarity residual tolerance"))
+    add(
+        "tol_measure",
+        ConfigValue(
+            "both", In(TOL_MEASURES), "what tol bounds: both max|min(G, H)| and max G·H, or the product only"
+        ),
+    )
     add("stop", ConfigValue("residual", In(STOPS), "stop on the residual, or at the δ floor"))
     add("max_outer", ConfigValue(40, NonNegativeInt, "outer steps at most"))
     add("max_time", ConfigValue(None, _optional_positive_finite, "wall-clock seconds for the whole solve"))
@@ -232,6 +257,16 @@ def _no_none(layer: dict[str, Any]) -> dict[str, Any]:
             raise ValueError(f"invalid value for configuration {key!r}: None (default {default!r})")
         out[key] = value
     return out
+
+
+def within_tol(res: Any, config: ConfigDict) -> bool:
+    """Whether the residual ``res`` (a :class:`~pyomo_robocop.transform.complementarity.Residual`) is within
+    ``tol``: with ``tol_measure="both"`` (default) max |min(G, H)| and max G·H both, with ``"product"`` max G·H
+    only — nosnoc's ``comp_tol`` test, which a relaxed solve at δ = tol already meets (Scholtes: G·H ≤ δ)
+    while max |min(G, H)| is still ~√δ·(the other side)."""
+    if config.tol_measure == "product":
+        return res.product <= config.tol
+    return res <= config.tol
 
 
 def first_delta(config: ConfigDict) -> float:

@@ -18,6 +18,7 @@ import pyomo.environ as pe
 
 from pyomo_robocop.solve.certificate import polished
 from pyomo_robocop.solve.ipopt import IpoptRun
+from pyomo_robocop.solve.mpcc_options import within_tol
 from pyomo_robocop.solve.mpcc_step import LoopState, record_step, run_step
 from pyomo_robocop.solve.warm_start import WARM_START, carry_multipliers, restore_point, save_point
 from pyomo_robocop.transform.complementarity import Relaxation, Residual, measure
@@ -36,7 +37,7 @@ def attempt_polish(state: LoopState) -> bool:
         t0 = time.perf_counter()
         run, res, multipliers = tightened_solve(state, flip)
         record_step(state, "polish", run, res, time.perf_counter() - t0)
-        if run.status == "optimal" and res <= config.tol:
+        if run.status == "optimal" and within_tol(res, config):
             state.last_run = run
             side = f"larger side for {len(flip)} undecided pair(s), else smaller" if flip else "smaller side"
             note = (

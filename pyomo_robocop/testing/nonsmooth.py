@@ -44,8 +44,11 @@ def motor_rhs(x: Any, u: Any, sign: float) -> list:
     ]
 
 
-def motor_friction_ocp(stages: int = 30, elements_per_stage: int = 2, tf: float = 0.08) -> OCP:
-    """The motor with friction on ``stages × elements_per_stage`` elements over [0, tf], u constant per stage."""
+def motor_friction_ocp(
+    stages: int = 30, elements_per_stage: int = 2, tf: float = 0.08, start: str = "zero"
+) -> OCP:
+    """The motor with friction on ``stages × elements_per_stage`` elements over [0, tf], u constant per stage;
+    ``start`` the guess of θ, λ, μ (:meth:`OCP.switched`)."""
     ocp = OCP(T=stages * elements_per_stage, tf=tf)
     for name, end in zip(MOTOR_STATES, MOTOR_TARGET):
         ocp.state(name, start=0.0, end=end)
@@ -60,6 +63,7 @@ def motor_friction_ocp(stages: int = 30, elements_per_stage: int = 2, tf: float 
         "friction",
         switching=lambda v: [v.v1],
         signs=[[1], [-1]],
+        start=start,
         dynamics={MOTOR_STATES[i]: [rhs(i, 1.0), rhs(i, -1.0)] for i in (1, 4)},
     )
     ocp.add_objective(running=lambda v: v.u**2)
@@ -78,8 +82,11 @@ def cartpole_rhs(x: Any, u: Any, sign: float, cos: Any = np.cos, sin: Any = np.s
     return [v, omega, (d * f1 - b * f2) / det, (a * f2 - b * f1) / det]
 
 
-def cartpole_friction_ocp(stages: int = 20, elements_per_stage: int = 2, tf: float = 5.0) -> OCP:
-    """The cart-pole with friction on ``stages × elements_per_stage`` elements, u constant per stage."""
+def cartpole_friction_ocp(
+    stages: int = 20, elements_per_stage: int = 2, tf: float = 5.0, start: str = "zero"
+) -> OCP:
+    """The cart-pole with friction on ``stages × elements_per_stage`` elements, u constant per stage; ``start``
+    the guess of θ, λ, μ (:meth:`OCP.switched`)."""
     ocp = OCP(T=stages * elements_per_stage, tf=tf)
     for name, start in zip(CARTPOLE_STATES, (1.0, 0.0, 0.0, 0.0)):
         ocp.state(name, lb=-5.0 if name == "p" else -np.inf, ub=5.0 if name == "p" else np.inf, start=start)
@@ -94,6 +101,7 @@ def cartpole_friction_ocp(stages: int = 20, elements_per_stage: int = 2, tf: flo
         "friction",
         switching=lambda v: [v.v],
         signs=[[1], [-1]],
+        start=start,
         dynamics={s: [rhs(i, 1.0), rhs(i, -1.0)] for i, s in ((2, "v"), (3, "omega"))},
     )
 

@@ -61,8 +61,10 @@ from pyomo.mpec import Complementarity, complements
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.transform.config import config_from_table
 from pyomo_robocop.transform.fesd_layout import Layout, read_layout, side_value
+from pyomo_robocop.transform.fesd_sums import add_summed_pairs, lifted_indicators
 
 STEP_EQUILIBRATION = ("l2_relaxed_scaled", "l2_relaxed", "heuristic_delta", "heuristic_mean", "none")
+CROSS_COMPLEMENTARITY = ("pairs", "sum")
 
 
 class FesdError(RobocopError, ValueError):
@@ -103,6 +105,12 @@ CONFIG = config_from_table(
         ("step_equilibration", "l2_relaxed_scaled", In(STEP_EQUILIBRATION), "the term that picks free h"),
         ("rho", 1.0, _positive, "weight ρ of the step-equilibration term (unit-free, module docstring)"),
         ("sigma", 0.1, _positive, "σ of l2_relaxed_scaled: ν/(ν + σ)"),
+        (
+            "cross_complementarity",
+            "pairs",
+            In(CROSS_COMPLEMENTARITY),
+            "one pair per two points, or G(e, j) ⊥ ΣH(e) (nosnoc's summed form; robocop.transform.fesd_sums)",
+        ),
         ("time", None, _optional, "the ContinuousSet of a pyomo.dae model (default: its only one)"),
         ("running_cost", None, _optional, "Expressions integrated over time (default: running_cost / Integrals)"),
         ("block_name", "_robocop_fesd", str, "name of the block the new components go on"),
@@ -183,7 +191,10 @@ class FiniteElementsWithSwitchDetection(Transformation):
         model.add_component(unique_component_name(model, config.block_name), blk)
         _add_lengths(blk, layout, groups, config.gamma)
         _stretch(layout, blk)
-        _add_cross_pairs(blk, layout)
+        if config.cross_complementarity == "sum":
+            add_summed_pairs(blk, layout)
+        else:
+            _add_cross_pairs(blk, layout)
         _add_equilibration(model, blk, layout, groups, config)
         model.private_data().record = Fesd(blk, layout.nominal, groups, config.step_equilibration)
 
@@ -238,15 +249,19 @@ def _add_cross_pairs(blk: pe.Block, layout: Layout) -> None:
 def _add_equilibration(model: pe.Block, blk: pe.Block, layout: Layout, groups: list, config: Any) -> None:
     nominal = np.diff(layout.nominal)
     mode, rho = config.step_equilibration, config.rho
+    inner = [e for group in groups for e in group[1:]] if mode not in ("heuristic_mean", "none") else []
+    if config.cross_complementarity == "sum":
+        indicator = lifted_indicators(blk, inner, mode, config.sigma)
+    else:
+        indicator = {e: _switch_indicator(layout, e, mode, config.sigma) for e in inner}
     terms = []
     for group in groups:
         for e in group:
             scale = float(nominal[e])
             if mode == "heuristic_mean":
                 terms.append(rho * ((blk.h[e] - scale) / scale) ** 2)
-            elif mode != "none" and e != group[0]:
-                delta2 = ((blk.h[e] - blk.h[e - 1]) / scale) ** 2
-                terms.append(rho * _switch_indicator(layout, e, mode, config.sigma) * delta2)
+            elif e in indicator:
+                terms.append(rho * indicator[e] * ((blk.h[e] - blk.h[e - 1]) / scale) ** 2)
     blk.equilibration = pe.Expression(expr=sum(terms) if terms else 0.0)
     objectives = list(model.component_data_objects(pe.Objective, active=True, descend_into=True))
     if len(objectives) != 1:

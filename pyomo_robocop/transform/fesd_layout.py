@@ -40,13 +40,15 @@ SUPPORTED = {
 class Layout:
     """``nominal`` t̂_0 … t̂_T; ``derivatives`` (var, element); ``rows`` the constraints that use them (not the
     discretisation's); ``running_cost`` (Expression, [(term, element)]); ``pairs`` {pair key: per element the
-    points' (G argument, H argument), in time order}."""
+    points' (G argument, H argument), in time order}; ``conditions`` the Complementarity data read into
+    ``pairs`` and the cross pairs inside one element (``cc_cross``), which a summed form replaces."""
 
     nominal: np.ndarray
     derivatives: list[tuple[Any, int]] = field(default_factory=list)
     rows: list[Any] = field(default_factory=list)
     running_cost: list[tuple[Any, list[tuple[Any, int]]]] = field(default_factory=list)
     pairs: dict[tuple, list[list[tuple[Any, Any]]]] = field(default_factory=dict)
+    conditions: list[Any] = field(default_factory=list)
 
 
 def read_layout(model: pe.Block, time: Any, running_cost: Any, error: type[Exception]) -> Layout:
@@ -73,7 +75,7 @@ def read_layout(model: pe.Block, time: Any, running_cost: Any, error: type[Excep
     element = _element_rule(layout.nominal, direct)
     layout.rows = _rows(model, layout.derivatives, skip)
     layout.running_cost = [(c, _split_terms(c, point_of, element, error)) for c in costs]
-    layout.pairs = _pairs(model, point_of, element, len(layout.nominal) - 1)
+    layout.pairs = _pairs(model, point_of, element, len(layout.nominal) - 1, layout.conditions)
     if not layout.pairs:
         raise error(f"{model.name} has no complementarity pair at its points: robocop.fesd detects their switches")
     return layout
@@ -184,9 +186,10 @@ def _split_terms(expression: Any, point_of: dict, element: Any, error: type[Exce
     return out
 
 
-def _pairs(model: pe.Block, point_of: dict, element: Any, n_elements: int) -> dict:
+def _pairs(model: pe.Block, point_of: dict, element: Any, n_elements: int, conditions: list) -> dict:
     """{(component, j): per element [(G, H) at its points in order]}: the j-th pair a component has at a point;
-    conditions whose variables lie at two points (cross pairs) are left out."""
+    conditions whose variables lie at two points (cross pairs) are left out.  ``conditions`` gets the data read
+    and the cross pairs whose points lie in one element."""
     found: dict[tuple, list[tuple[Any, Any, Any]]] = {}
     for comp in model.component_objects(Complementarity, active=True, descend_into=True):
         seen: dict[Any, int] = {}
@@ -196,7 +199,10 @@ def _pairs(model: pe.Block, point_of: dict, element: Any, n_elements: int) -> di
             args = complementarity_arguments(cdata)
             points = {point_of[id(v)] for a in args for v in identify_variables(a) if id(v) in point_of}
             if len(points) != 1:
+                if len({element(p) for p in points}) == 1:
+                    conditions.append(cdata)
                 continue
+            conditions.append(cdata)
             point = points.pop()
             j = seen[point] = seen.get(point, -1) + 1
             found.setdefault((comp.name, j), []).append((point, args[0], args[1]))
