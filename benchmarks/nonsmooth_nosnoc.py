@@ -2,10 +2,11 @@
 
 Both tools solve the same maths (:mod:`pyomo_robocop.testing.nonsmooth`: one right-hand side function, given to
 nosnoc as CasADi SX) at matched settings: the same control stages and finite elements per stage, the same
-Radau IIA points per element, Stewart's form, and three settings — ``implicit_euler`` (one point, fixed grid),
+Radau IIA points per element, Stewart's form, and the settings ``implicit_euler`` (one point, fixed grid),
 ``radau2`` (two points, fixed grid), ``radau2_fesd`` (two points, switch detection: ours ``robocop.fesd``
 with Σh fixed per control stage, nosnoc's ``use_fesd``, both with the step equilibration
-l2_relaxed_scaled).  Each tool runs its own homotopy with a complementarity tolerance of 1e-6 (nosnoc's
+l2_relaxed_scaled) and, on the cart-pole, ``radau3_fesd`` (three points: the n_s = 3 of nosnoc's MATLAB
+cart-pole example).  Each tool runs its own homotopy with a complementarity tolerance of 1e-6 (nosnoc's
 ``comp_tol``, our ``tol``); nosnoc's other options are its defaults.
 
 Each case runs three ways (see :func:`solve_ours`): ours with the package's defaults, ours with nosnoc's recipe
@@ -42,7 +43,9 @@ import pyomo_robocop as prc
 from pyomo_robocop.testing import nonsmooth as ns
 from pyomo_robocop.transform.fesd import get_fesd
 
-SETTINGS = {"implicit_euler": (1, False), "radau2": (2, False), "radau2_fesd": (2, True)}
+SETTINGS = {"implicit_euler": (1, False), "radau2": (2, False), "radau2_fesd": (2, True), "radau3_fesd": (3, True)}
+# radau3_fesd (nosnoc's n_s = 3 of its MATLAB cart-pole example) on the cart-pole only: its first-second error
+CASES = {"motor": ("implicit_euler", "radau2", "radau2_fesd"), "cartpole": tuple(SETTINGS)}
 PROBLEMS = {
     # name: (stages, elements per stage, t_f, x0, switching index, rhs, states)
     "motor": (30, 2, 0.08, np.zeros(5), 1, ns.motor_rhs, ns.MOTOR_STATES),
@@ -58,19 +61,20 @@ def solve_ours(problem: str, setting: str, stages: int, recipe: str = "default")
     ``recipe`` "default": the package's defaults (the δ loop's automatic δ0, warm starts with multipliers,
     ``tol`` on both residual measures, polishing; θ = λ = 0; FESD's pairs form); "nosnoc": nosnoc's own choices
     restated — ``preset="nosnoc"`` (σ0 = 1, ×0.1, primal start only, adaptive μ, stop on max G·H ≤ tol, no
-    polishing), its start θ = λ = ½, μ = 1, FESD's summed cross complementarity (its
-    SUM_LAMBDAS_COMPLEMENT_WITH_EVERY_THETA) and no cross pairs on the fixed Radau grid (nosnoc has none there)."""
+    polishing), its start point (states at x(0), θ = λ = ½, μ = 1), FESD's summed cross complementarity (its
+    SUM_LAMBDAS_COMPLEMENT_WITH_EVERY_THETA), its step-equilibration weight (ρ_h = 1 s², our ρ = ĥ²) and no
+    cross pairs on the fixed Radau grid (nosnoc has none there)."""
     _, per_stage, tf, *_ = PROBLEMS[problem]
     ncp, fesd = SETTINGS[setting]
     nosnoc_like = recipe == "nosnoc"
     start = time.perf_counter()
     build = ns.motor_friction_ocp if problem == "motor" else ns.cartpole_friction_ocp
-    tr = build(stages, per_stage, tf, start="uniform" if nosnoc_like else "zero").transcribe("radau", ncp)
+    tr = build(stages, per_stage, tf, guess="nosnoc" if nosnoc_like else "zero").transcribe("radau", ncp)
     if fesd:
-        cross = "sum" if nosnoc_like else "pairs"
-        pe.TransformationFactory("robocop.fesd").apply_to(
-            tr.model, elements_per_group=per_stage, cross_complementarity=cross
-        )
+        # nosnoc's ρ_h = 1 weighs (h_e − h_{e−1})² in s²; ours divides the difference by ĥ first: ρ = ρ_h·ĥ²
+        h = tf / (stages * per_stage)
+        recipe_fesd = {"cross_complementarity": "sum", "rho": h**2} if nosnoc_like else {}
+        pe.TransformationFactory("robocop.fesd").apply_to(tr.model, elements_per_group=per_stage, **recipe_fesd)
     elif nosnoc_like and tr.block.component("cc_cross") is not None:
         tr.block.cc_cross.deactivate()
     res = prc.solve_ocp_mpcc(tr, tol=TOL, progress=False, preset="nosnoc" if nosnoc_like else None)
@@ -88,6 +92,7 @@ def solve_ours(problem: str, setting: str, stages: int, recipe: str = "default")
         "seconds": seconds,
         "solves": len(trace),
         "iterations": int(trace["iterations"].fillna(0).sum()),
+        "per solve": " ".join(str(int(i)) for i in trace["iterations"].fillna(0)),
         "boundaries": boundaries,
         "states": states,
         "u": ns.stage_controls(res, "u", per_stage),
@@ -127,6 +132,7 @@ def solve_nosnoc(problem: str, setting: str, stages: int) -> dict[str, Any]:
         "seconds": seconds,
         "solves": len(iterations),
         "iterations": int(sum(iterations)),
+        "per solve": " ".join(str(int(i)) for i in iterations),
         "boundaries": np.asarray(out["t_grid"], dtype=float),
         "states": np.asarray(out["x_traj"], dtype=float).reshape(-1, len(names)),
         "u": np.asarray(out["u_list"], dtype=float).ravel(),
@@ -193,7 +199,7 @@ def run(cases: list[tuple[str, str, int]], repeats: int) -> pd.DataFrame:
         for tool, sol in sols.items():
             row = {"problem": problem, "setting": setting, "stages": stages, "tool": tool, "status": sol["status"]}
             row |= {"J": sol["J"], "residual": sol["residual"], "seconds": statistics.median(times[tool])}
-            row |= {"solves": sol["solves"], "iterations": sol["iterations"]}
+            row |= {key: sol[key] for key in ("solves", "iterations", "per solve")}
             case.append(row | measures(problem, sol, stages))
         for row in case[:-1]:
             row["time ratio ours/nosnoc"] = row["seconds"] / case[-1]["seconds"]
@@ -212,7 +218,7 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
     if args.short:
         cases = [("motor", "implicit_euler", PROBLEMS["motor"][0])]
     else:
-        cases = [(p, s, PROBLEMS[p][0]) for p in PROBLEMS for s in SETTINGS]
+        cases = [(p, s, PROBLEMS[p][0]) for p in PROBLEMS for s in CASES[p]]
     table = run(cases, args.repeats)
     name = "nonsmooth_nosnoc_short" if args.short else "nonsmooth_nosnoc"
     out = Path(args.out)

@@ -1,5 +1,6 @@
 """benchmarks/nonsmooth_nosnoc.py in its short form (the motor with friction on implicit Euler, both tools): the
-two tools find the same trajectory.  Skipped, with the reason, where nosnoc (the ``nonsmooth`` extra) is absent."""
+two tools find the same trajectory, and ours with nosnoc's recipe takes nosnoc's number of solves.  Skipped, with
+the reason, where nosnoc (the ``nonsmooth`` extra) is absent."""
 
 from __future__ import annotations
 
@@ -28,3 +29,8 @@ def test_short_comparison_with_nosnoc(ipopt, tmp_path, monkeypatch):
     assert ours["final-state error"] == pytest.approx(theirs["final-state error"], abs=1e-4)
     assert ours["J"] == pytest.approx(2.0 * theirs["J"], rel=1e-4)  # nosnoc's quadrature weight h/2 (docstring)
     assert np.isfinite(ours["time ratio ours/nosnoc"]) and ours["time ratio ours/nosnoc"] > 0
+    # nosnoc's recipe restated (preset="nosnoc", its start point): its stopping rule and number of solves
+    recipe = table.loc["ours (nosnoc recipe)"]
+    assert recipe["status"] == "optimal" and recipe["residual"] <= 1e-6
+    assert recipe["solves"] == theirs["solves"] == 7
+    assert recipe["switches"] == theirs["switches"]

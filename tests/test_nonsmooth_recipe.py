@@ -29,7 +29,7 @@ def test_the_preset_and_the_measure_option():
 def test_the_product_measure_stops_where_the_relaxation_bounds_the_products(ipopt):
     """Scholtes' rows bound every product by δ, so the solve at δ = tol already meets max G·H ≤ tol: from
     δ0 = 1 by ×0.1 that is the 7th solve, where max |min(G, H)| is still far above tol."""
-    tr = ns.motor_friction_ocp(30, 2, start="uniform").transcribe("radau", 1)
+    tr = ns.motor_friction_ocp(30, 2, guess="nosnoc").transcribe("radau", 1)
     res = prc.solve_ocp_mpcc(tr, tol=1e-6, preset="nosnoc", progress=False)
     out = res.info["mpcc"]
     assert res.status == "optimal"
@@ -39,7 +39,7 @@ def test_the_product_measure_stops_where_the_relaxation_bounds_the_products(ipop
 
 
 def test_the_uniform_start():
-    tr = ns.motor_friction_ocp(2, 1, start="uniform").transcribe("radau", 1)
+    tr = ns.motor_friction_ocp(2, 1, guess="nosnoc").transcribe("radau", 1)
     values = {(idx[-1]): tr.model.ocp.y[idx].value for idx in tr.model.ocp.y}
     assert values == {0: 0.5, 1: 0.5, 2: 0.5, 3: 0.5, 4: 1.0}  # θ₊, θ₋, λ₊, λ₋, μ
     zero = ns.motor_friction_ocp(2, 1).transcribe("radau", 1)

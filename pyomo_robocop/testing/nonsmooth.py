@@ -29,6 +29,9 @@ CARTPOLE_STATES = ("p", "theta", "v", "omega")
 CARTPOLE_REF = (0.0, np.pi, 0.0, 0.0)
 CARTPOLE_Q = (10.0, 100.0, 1.0, 1.0)
 CARTPOLE_Q_TERMINAL = (500.0, 100.0, 10.0, 10.0)
+# start points: "zero" (θ = λ = μ = 0, states 0: the package's defaults); "nosnoc" (nosnoc's own: every state at
+# x(0), θ = λ = ½, μ = 1) — the name maps to OCP.switched's start
+GUESSES = {"zero": "zero", "nosnoc": "uniform"}
 
 
 def motor_rhs(x: Any, u: Any, sign: float) -> list:
@@ -45,10 +48,10 @@ def motor_rhs(x: Any, u: Any, sign: float) -> list:
 
 
 def motor_friction_ocp(
-    stages: int = 30, elements_per_stage: int = 2, tf: float = 0.08, start: str = "zero"
+    stages: int = 30, elements_per_stage: int = 2, tf: float = 0.08, guess: str = "zero"
 ) -> OCP:
     """The motor with friction on ``stages × elements_per_stage`` elements over [0, tf], u constant per stage;
-    ``start`` the guess of θ, λ, μ (:meth:`OCP.switched`)."""
+    ``guess`` the start point: ``"zero"`` everything 0, ``"nosnoc"`` nosnoc's (:data:`GUESSES`)."""
     ocp = OCP(T=stages * elements_per_stage, tf=tf)
     for name, end in zip(MOTOR_STATES, MOTOR_TARGET):
         ocp.state(name, start=0.0, end=end)
@@ -63,7 +66,7 @@ def motor_friction_ocp(
         "friction",
         switching=lambda v: [v.v1],
         signs=[[1], [-1]],
-        start=start,
+        start=GUESSES[guess],
         dynamics={MOTOR_STATES[i]: [rhs(i, 1.0), rhs(i, -1.0)] for i in (1, 4)},
     )
     ocp.add_objective(running=lambda v: v.u**2)
@@ -83,13 +86,14 @@ def cartpole_rhs(x: Any, u: Any, sign: float, cos: Any = np.cos, sin: Any = np.s
 
 
 def cartpole_friction_ocp(
-    stages: int = 20, elements_per_stage: int = 2, tf: float = 5.0, start: str = "zero"
+    stages: int = 20, elements_per_stage: int = 2, tf: float = 5.0, guess: str = "zero"
 ) -> OCP:
-    """The cart-pole with friction on ``stages × elements_per_stage`` elements, u constant per stage; ``start``
-    the guess of θ, λ, μ (:meth:`OCP.switched`)."""
+    """The cart-pole with friction on ``stages × elements_per_stage`` elements, u constant per stage; ``guess``
+    the start point (:data:`GUESSES`)."""
     ocp = OCP(T=stages * elements_per_stage, tf=tf)
-    for name, start in zip(CARTPOLE_STATES, (1.0, 0.0, 0.0, 0.0)):
-        ocp.state(name, lb=-5.0 if name == "p" else -np.inf, ub=5.0 if name == "p" else np.inf, start=start)
+    for name, x0 in zip(CARTPOLE_STATES, (1.0, 0.0, 0.0, 0.0)):
+        bound = 5.0 if name == "p" else np.inf
+        ocp.state(name, lb=-bound, ub=bound, start=x0, init=x0 if guess == "nosnoc" else 0.0)
     ocp.control("u", lb=-30.0, ub=30.0, hold=elements_per_stage)
 
     def rhs(i: int, sign: float):
@@ -101,7 +105,7 @@ def cartpole_friction_ocp(
         "friction",
         switching=lambda v: [v.v],
         signs=[[1], [-1]],
-        start=start,
+        start=GUESSES[guess],
         dynamics={s: [rhs(i, 1.0), rhs(i, -1.0)] for i, s in ((2, "v"), (3, "omega"))},
     )
 
