@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import statistics
 import time
 from pathlib import Path
@@ -219,13 +220,18 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
         cases = [("motor", "implicit_euler", PROBLEMS["motor"][0])]
     else:
         cases = [(p, s, PROBLEMS[p][0]) for p in PROBLEMS for s in CASES[p]]
+    load = os.getloadavg()[0]
     table = run(cases, args.repeats)
+    note = (
+        f"{os.cpu_count()} CPUs, load average {load:.2f} at the start and {os.getloadavg()[0]:.2f} at the end; "
+        f"seconds are medians of {args.repeats} repeats, the three ways interleaved in one process."
+    )
     name = "nonsmooth_nosnoc_short" if args.short else "nonsmooth_nosnoc"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / f"{name}.csv", index=False)
     shown = table.round(6).assign(residual=table["residual"].map("{:.2e}".format))
-    (out / f"{name}.md").write_text(md_table(shown, index=False) + "\n")
+    (out / f"{name}.md").write_text(note + "\n\n" + md_table(shown, index=False) + "\n")
     return table
 
 
