@@ -42,6 +42,9 @@ Measured (2026-12-18, ``comparisons/results/round_two.md``; this 2-vCPU VM share
   elements.  Chain 40: 0.40× (Ipopt's time 0.27×: ours orders MUMPS by AMD from 128 variables per point).
 * Re-solve (live) 2.02× and the pushing δ loop 2.41× the one-run reference: not met (issue 18 part 1's
   closing note says why); maze ring 1 Ipopt's time 0.18× (met).
+* The re-solve rows were measured again after the re-solve levers of the same day (lazy Result tables, Ipopt's own
+  objective, bounds and suffixes in one pass; ``--parts resolve``, load 0.9, 50 re-solves): live 1.45×, files
+  3.13× (they replace that part's rows in ``round_two.csv``).
 """
 
 from __future__ import annotations
