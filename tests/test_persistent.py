@@ -309,8 +309,9 @@ def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server
     # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
     # relaxed steps
     assert live.nl_writes["full"] - polishes == 2 and live._cache._server.starts == 1
-    # each polish writes its file; one process serves them all (the same sides fixed every time here)
-    assert polishes == 3 and (POOL.misses, POOL.hits) == (1, 2)
+    # each polish writes its file; one process serves them all (the same sides fixed every time here); the
+    # other miss is the first solve's own loop, whose process waits idle for another model of its structure
+    assert polishes == 3 and (POOL.misses, POOL.hits) == (2, 2)
     live.close()
     POOL.clear()
 

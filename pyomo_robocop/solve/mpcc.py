@@ -162,7 +162,9 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
                 raise ComplementarityError("solve_mpcc: nl_cache is an NlCache of another model")
             cache = config.nl_cache
         else:
-            cache = own = NlCache(model, exe, record, live=config.persistent)
+            # its live process from (and back into) the idle ones of this file structure: a sweep's next loop
+            # on a model of the same structure starts none
+            cache = own = NlCache(model, exe, record, live=config.persistent, share=True)
     base = {**DEFAULT_IPOPT, **config.options}
     initial = save_point(model, variables, first_delta(config))
     state = LoopState(model, record, config, exe, base, variables, initial, cache, start)
