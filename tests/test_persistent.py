@@ -288,9 +288,8 @@ def test_the_multipliers_a_live_resolve_keeps_are_the_file_routes(server):
 
 
 def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server):
-    from pyomo_robocop.testing.ocps import vbp_ocp
-
     from pyomo_robocop.solve.server_pool import POOL
+    from pyomo_robocop.testing.ocps import vbp_ocp
 
     POOL.clear()
     POOL.hits = POOL.misses = 0

@@ -21,6 +21,8 @@ import pyomo.environ as pe
 from pyomo.core.base.suffix import active_import_suffix_generator
 from pyomo.core.staleflag import StaleFlagManager
 
+from pyomo_robocop._pyomo_compat import fill_map
+
 SUFFIXES = frozenset({"dual", "ipopt_zL_out", "ipopt_zU_out"})  # the import suffixes this reader loads
 
 
@@ -53,12 +55,12 @@ def load_sol_fast(model: pe.Block, text: str, variables: list, rows: list) -> bo
         if not var.fixed:
             var.set_value(value, skip_validation=True)
     if "dual" in suffixes:
-        suffixes["dual"].update(zip(rows, duals.tolist()))
+        fill_map(suffixes["dual"], zip(rows, duals.tolist()))
     for name, (kind, entries) in sections.items():
         key = name[0].lower() + name[1:]
         if key in suffixes and kind in (0, 1):
             owners = variables if kind == 0 else rows
-            suffixes[key].update((owners[i], value) for i, value in entries)
+            fill_map(suffixes[key], ((owners[i], value) for i, value in entries))
     return True
 
 
