@@ -74,6 +74,32 @@ def var_bounds(variables: list) -> list[tuple[Any, Any]]:
 _FLOAT_INT = (float, int)
 
 
+def var_states(variables: list) -> tuple[tuple, tuple, tuple]:
+    """(fixed flags, domains' ids, the fixed variables' values) of ``variables``, as ``v.fixed``, ``id(v.domain)``
+    and ``v.value`` give them — read from the stored attributes in one pass each (the properties cost ~1 µs a
+    variable; the ``.nl`` cache takes this at every solve to see that no variable was fixed, freed or retyped)."""
+    from operator import attrgetter
+
+    fixed = tuple(map(attrgetter("_fixed"), variables))
+    domains = tuple(map(id, map(attrgetter("_domain"), variables)))
+    values = tuple(v._value for v, f in zip(variables, fixed) if f)
+    return fixed, domains, values
+
+
+def row_states(block: Any) -> tuple:
+    """(id, id of the expression) of every active constraint of ``block`` and its active sub-blocks, in
+    ``component_data_objects(Constraint, active=True)`` order — read from the stored flag and expression (the
+    ``.nl`` cache takes this at every solve: the properties and the generator layers cost ~2 µs a row)."""
+    from pyomo.core.base.constraint import Constraint
+
+    return tuple(
+        (id(c), id(c._expr))
+        for comp in block.component_objects(Constraint, active=True, descend_into=True)
+        for c in comp.values()
+        if c._active
+    )
+
+
 def ampl_repn_visitor(export_defined_variables: bool, sorter: Any) -> Any:
     """A fresh ``AMPLRepnVisitor`` as the NL writer makes one (its constructor takes the writer's private state
     positionally: subexpression cache, external functions, var map, used named expressions, symbolic labels)."""

@@ -332,3 +332,46 @@ def test_a_live_run_keeps_its_start_point(server, ipopt):
     run.restore_start()
     assert all(v.value == before[id(v)] for v in variables)
     cache.close()
+
+
+def test_the_starts_sent_are_the_suffixes_even_when_edited_after_a_solve(server, ipopt):
+    """A warm re-solve sends back what the last solve loaded without placing it again; a dual or a bound
+    multiplier changed (or removed) in between is sent as changed: the arrays equal a fresh placement of the
+    suffixes, and the solve equals the file route's from the same edited start."""
+    a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
+    for m in (a, b):
+        m.y[1].setub(10.0)
+    cache = NlCache(a, ipopt, get_relaxation(a))
+    opts = {"tol": 1e-8, "warm_start_init_point": "yes"}
+    for m in (a, b):
+        get_relaxation(m).delta.set_value(1e-2)
+    cache.solve(opts)
+    run_ipopt(b, opts, ipopt)
+    starts = cache._cached["starts"]
+
+    def sent(m):
+        values = [v.value for v in cache._cached["variables"]]
+        remembered = cache._value_arrays(values)[2]
+        kept, starts.loaded = starts.loaded, {}
+        placed = cache._value_arrays(values)[2]
+        starts.loaded = kept
+        for x, y in zip(remembered, placed):
+            assert (x is None and y is None) or np.array_equal(x, y, equal_nan=True)
+        return remembered
+
+    for m in (a, b):
+        carry_multipliers(m)
+    before = sent(a)
+    assert starts.loaded and all(x is not None for x in before)
+    row = next(iter(a.dual))
+    var = next(iter(a.ipopt_zL_in))
+    for m in (a, b):
+        m.dual[m.find_component(row.name)] = 5.0
+        del m.ipopt_zL_in[m.find_component(var.name)]
+    after = sent(a)
+    assert not np.array_equal(after[0], before[0]) and not np.array_equal(after[1], before[1])
+    for m in (a, b):
+        get_relaxation(m).delta.set_value(1e-4)
+    live, files = cache.solve(opts), run_ipopt(b, opts, ipopt)
+    assert live.nl_write == "live" and loaded(live, a) == loaded(files, b)
+    cache.close()

@@ -186,3 +186,29 @@ def test_fill_map_is_item_by_item_assignment():
         for k, v in items:
             slow[k] = v
         assert list(fast.items()) == list(slow.items()) and fast[keys[0]] == 0.0
+
+
+def test_var_and_row_states_are_what_the_public_attributes_give():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import row_states, var_states
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(4), initialize=1.0)
+    m.x[2].fix(3.5)
+    m.x[3].domain = pe.Binary
+    m.b = pe.Block()
+    m.b.c = pe.Constraint(range(3), rule=lambda b, i: m.x[i] >= 0)
+    m.d = pe.Constraint(expr=m.x[0] <= 4)
+    m.b.c[1].deactivate()
+    m.off = pe.Block()
+    m.off.e = pe.Constraint(expr=m.x[1] <= 2)
+    m.off.deactivate()
+    variables = list(m.x.values())
+    assert var_states(variables) == (
+        tuple(v.fixed for v in variables),
+        tuple(id(v.domain) for v in variables),
+        (3.5,),
+    )
+    assert row_states(m) == tuple((id(c), id(c.expr)) for c in m.component_data_objects(pe.Constraint, active=True))
+    assert len(row_states(m)) == 3

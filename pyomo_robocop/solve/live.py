@@ -16,14 +16,18 @@ divergence).
 from __future__ import annotations
 
 import math
+from itertools import repeat
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
 import pyomo.environ as pe
+from pyomo.common.collections import ComponentMap
 from pyomo.core.base.suffix import active_import_suffix_generator
 
 from pyomo_robocop._pyomo_compat import fill_map
 from pyomo_robocop.solve.ipopt import IpoptRun, failure_message, note_evaluation_errors, parse_log
+from pyomo_robocop.solve.nl_segments import Changed
 from pyomo_robocop.solve.server import ServerReply
 
 # Ipopt's SolverReturn values after which the .sol file's solve_result_num lets Pyomo load the point:
@@ -136,11 +140,100 @@ class ModelOrder:
         )
 
 
-def as_bound(value: Any, infinite: float) -> float:
-    """A bound as the driver takes it: ±inf for none."""
-    return infinite if value is None else float(value)
+# -- the values sent to the driver, as arrays in the file's order -----------------------------------------------
+LIVE_STARTS = ("dual", "ipopt_zL_in", "ipopt_zU_in")  # the export suffixes the driver takes
 
 
-def no_value(value: Any) -> float:
-    """A start value as the driver takes it: NaN for none."""
-    return math.nan if value is None else float(value)
+def start_array(values: list) -> np.ndarray:
+    """A start point as the driver takes it: NaN where a variable has no value (numpy reads None as NaN)."""
+    return np.array(values, dtype=float)
+
+
+def bound_arrays(bounds: list[tuple[Any, Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) bounds as the driver takes them: ±inf for none."""
+    lower = np.array([-math.inf if lb is None else lb for lb, _ in bounds], dtype=float)
+    upper = np.array([math.inf if ub is None else ub for _, ub in bounds], dtype=float)
+    return lower, upper
+
+
+def merge_suffixes(suffixes: list) -> Any:
+    """One map of several same-named suffixes (later ones override earlier ones, as the NL writer merges them)."""
+    if len(suffixes) == 1:
+        return suffixes[0]
+    merged = ComponentMap()
+    for suffix in suffixes:
+        merged.update(suffix)
+    return merged
+
+
+class LiveStarts:
+    """The export suffixes the driver takes (:data:`LIVE_STARTS`) as arrays in the order of one cached file
+    (``variables``, ``rows``).  What a live solve loaded into the model's import suffixes is remembered
+    (:meth:`remember`): a warm re-solve sends the same numbers back (``dual`` is both; ``ipopt_zL_in`` is
+    ``ipopt_zL_out`` carried over, :func:`~pyomo_robocop.solve.warm_start.carry_multipliers`), so a suffix
+    whose keys and values are still those is sent from the reply's arrays without placing its entries again."""
+
+    def __init__(self, variables: list, rows: list):
+        self.var_at = {id(v): i for i, v in enumerate(variables)}
+        self.row_at = {id(con): i for i, con in enumerate(rows)}
+        self.n, self.m = len(variables), len(rows)
+        self.loaded: dict[str, tuple[list, list, np.ndarray]] = {}
+
+    def remember(self, model: pe.Block, reply: ServerReply) -> None:
+        """Keep what :func:`load_point` loaded from ``reply`` (keys, values, and the array they came from)."""
+        suffixes = dict(active_import_suffix_generator(model))
+        self.loaded = {}
+        for out, inp, values in (
+            ("dual", "dual", reply.duals),
+            ("ipopt_zL_out", "ipopt_zL_in", reply.zl),
+            ("ipopt_zU_out", "ipopt_zU_in", reply.zu),
+        ):
+            if out in suffixes and values is not None:
+                items = list(suffixes[out].items())
+                keys, held = list(map(id, map(itemgetter(0), items))), list(map(itemgetter(1), items))
+                self.loaded[inp] = (keys, held, values if out == "dual" else np.where(values != 0, values, 0.0))
+
+    def arrays(self, lists: dict[str, list], place: Any) -> tuple:
+        """(row duals, zL, zU) to send — None for a start not given — from the active export suffixes
+        ``lists`` (name → suffixes to merge); ``place`` places a merged map's entries one by one (the NL
+        writer's rules: keys outside the file skipped).  Raises ``Changed`` for an export suffix the driver
+        does not take."""
+        starts: dict[str, np.ndarray | None] = {}
+        for name, suffixes in lists.items():
+            if name in LIVE_STARTS:
+                starts[name] = self._array(name, suffixes)
+                if starts[name] is not None:
+                    continue
+            fields = place(merge_suffixes(suffixes))  # one by one: keys outside the file, odd values
+            kind = 1 if name == "dual" else 0
+            if name not in LIVE_STARTS:
+                if any(fields):
+                    raise Changed(f"the export suffix {name!r}, which the persistent driver does not take")
+            elif fields[kind]:
+                values = np.full(self.m, math.nan) if kind else np.zeros(self.n)
+                values[list(fields[kind])] = list(fields[kind].values())
+                starts[name] = values
+        return tuple(starts.get(k) for k in LIVE_STARTS)
+
+    def _array(self, name: str, suffixes: list) -> np.ndarray | None:
+        """One suffix's values over the file's positions (NaN for a row without a dual, 0 for a variable
+        without a bound multiplier); None when it must be placed one by one (merged from several, a key
+        outside the file, a value that is not a number)."""
+        if len(suffixes) != 1:
+            return None
+        items = list(suffixes[0].items())
+        keys = list(map(id, map(itemgetter(0), items)))
+        loaded = self.loaded.get(name)
+        if loaded is not None and keys == loaded[0] and list(map(itemgetter(1), items)) == loaded[1]:
+            return loaded[2]
+        at, size, missing = (self.row_at, self.m, math.nan) if name == "dual" else (self.var_at, self.n, 0.0)
+        pos = np.fromiter(map(at.get, keys, repeat(-1)), np.int64, len(items))
+        if (pos < 0).any():
+            return None
+        try:
+            values = np.fromiter(map(itemgetter(1), items), float, len(items))
+        except (TypeError, ValueError):
+            return None
+        out = np.full(size, missing)
+        out[pos] = values
+        return out

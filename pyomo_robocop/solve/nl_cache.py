@@ -41,7 +41,6 @@ user's row ``z >= delta``, say) the file is not cached: every solve then writes 
 from __future__ import annotations
 
 import logging
-import math
 import time
 from functools import lru_cache, partial
 from typing import Any
@@ -53,10 +52,17 @@ from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
-from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map, var_bounds
+from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map, row_states, var_bounds, var_states
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, StartPoint, child_environment, run_ipopt
-from pyomo_robocop.solve.live import ModelOrder, as_bound, no_value, run_from_reply
+from pyomo_robocop.solve.live import (
+    LiveStarts,
+    ModelOrder,
+    bound_arrays,
+    merge_suffixes,
+    run_from_reply,
+    start_array,
+)
 from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_bounds, skip_lines
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
 from pyomo_robocop.solve.options import options_file_text
@@ -210,6 +216,7 @@ class NlCache:
             "expressions": text[s_end:expr_end],
             "r_lines": r_lines,
             "rows": info.constraints,
+            "starts": LiveStarts(info.variables, info.constraints),
             "row_bounds": row_bounds,
             "bound_rows": bound_rows,
             "tail": text[tail_start:],
@@ -279,20 +286,20 @@ class NlCache:
 
     def _export_suffixes(self) -> list[tuple[str, set, tuple[dict, dict, dict, dict]]]:
         """(name, datatypes, values by place) of the active export suffixes, merged as the writer merges them."""
+        return [
+            (name, {suffix.datatype for suffix in suffixes}, self._place(merge_suffixes(suffixes)))
+            for name, suffixes in self._export_suffix_lists().items()
+        ]
+
+    def _export_suffix_lists(self) -> dict[str, list]:
+        """The active, non-empty export suffixes by name, in the order the writer merges them."""
         merged: dict[str, list] = {}
         blocks = list(self.model.block_data_objects(active=True, descend_into=True, sort=self._sorter))
         for block in reversed(blocks):  # higher-level suffixes override lower ones, as in the writer
             for suffix in block.component_objects(pe.Suffix, active=True, descend_into=False, sort=self._sorter):
                 if suffix.export_enabled() and suffix:
                     merged.setdefault(suffix.local_name, []).append(suffix)
-        out = []
-        for name, suffixes in merged.items():
-            values = suffixes[0] if len(suffixes) == 1 else ComponentMap()
-            if len(suffixes) > 1:
-                for suffix in suffixes:
-                    values.update(suffix)
-            out.append((name, {suffix.datatype for suffix in suffixes}, self._place(values)))
-        return out
+        return merged
 
     def _place(self, values: ComponentMap) -> tuple[dict, dict, dict, dict]:
         """Suffix values by (variable, row, objective, problem) index; keys not in the file are skipped,
@@ -322,11 +329,11 @@ class NlCache:
             # expression that uses it, and those are walked afresh below
             self._model_vars = list(m.component_data_objects(pe.Var, descend_into=True))
         blocks = tuple(id(b) for b in m.block_data_objects(active=True, descend_into=True))
-        rows = tuple((id(c), id(c.expr)) for c in m.component_data_objects(pe.Constraint, active=True))
+        rows = row_states(m)
         objectives = tuple(
             (id(o), id(o.args[0]), o.sense) for o in m.component_data_objects(pe.Objective, active=True)
         )
-        variables = tuple((id(v), v.fixed, v.value if v.fixed else None, id(v.domain)) for v in self._model_vars)
+        variables = var_states(self._model_vars)  # the list is the full write's: its ids do not change
         params = tuple(
             (id(p), p.value)
             for comp in m.component_objects(pe.Param, descend_into=True)
@@ -391,6 +398,8 @@ class NlCache:
             self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective, self._order,
             objectives[0][2] if objectives else None,
         )  # fmt: skip
+        if run.point_loaded:
+            c["starts"].remember(self.model, reply)
         run.start, run.nl_write = begin, self.last_write
         run.timing["nl_write"] = prepared
         run.timing["solve_total"] = time.perf_counter() - start
@@ -445,11 +454,8 @@ class NlCache:
         variables' current values in the file's order."""
         c = self._cached
         variables = c["variables"]
-        n, m = len(variables), len(c["rows"])
-        x0 = np.fromiter((no_value(value) for value in values), float, n)
-        bounds = var_bounds(variables)
-        xl = np.fromiter((as_bound(b[0], -math.inf) for b in bounds), float, n)
-        xu = np.fromiter((as_bound(b[1], math.inf) for b in bounds), float, n)
+        x0 = start_array(values)
+        xl, xu = bound_arrays(var_bounds(variables))
         gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()
         if c["bound_rows"]:
             # the writer's visitor only for rows whose body is not a sum (BoundRow)
@@ -458,18 +464,8 @@ class NlCache:
                 kind, gl[row.index], gu[row.index] = row.bounds_now(visitor)
                 if kind != c["r_lines"][row.index][0]:
                     raise Changed(f"the bound type of {row.con.name} changed")
-        starts: dict[str, np.ndarray] = {}
-        for name, _, fields in self._export_suffixes():
-            kind = 1 if name == "dual" else 0
-            if name not in ("dual", "ipopt_zL_in", "ipopt_zU_in"):
-                if any(fields):
-                    raise Changed(f"the export suffix {name!r}, which the persistent driver does not take")
-                continue
-            if fields[kind]:
-                values = np.full(m, math.nan) if kind else np.zeros(n)
-                values[list(fields[kind])] = list(fields[kind].values())
-                starts[name] = values
-        return x0, (xl, xu, gl, gu), tuple(starts.get(k) for k in ("dual", "ipopt_zL_in", "ipopt_zU_in"))
+        starts = c["starts"].arrays(self._export_suffix_lists(), self._place)
+        return x0, (xl, xu, gl, gu), starts
 
     def close(self) -> None:
         """End the live ipopt process, if any (the next solve starts a new one); with ``share``, a process
