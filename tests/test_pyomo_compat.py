@@ -210,5 +210,6 @@ def test_var_and_row_states_are_what_the_public_attributes_give():
         tuple(id(v.domain) for v in variables),
         (3.5,),
     )
-    assert row_states(m) == tuple((id(c), id(c.expr)) for c in m.component_data_objects(pe.Constraint, active=True))
+    rows = m.component_data_objects(pe.Constraint, active=True)
+    assert row_states(m) == tuple((id(c), id(c.expr)) for c in rows)
     assert len(row_states(m)) == 3
