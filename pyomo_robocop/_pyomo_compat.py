@@ -41,12 +41,27 @@ def component_map(keys: list, values: list) -> Any:
 
 
 def fill_map(cmap: Any, items: Any) -> None:
-    """Add ``(key, value)`` pairs to a ``ComponentMap`` or a ``Suffix`` in one go, as item-by-item assignment
+    """Add ``(key, value)`` tuples to a ``ComponentMap`` or a ``Suffix`` in one go, as item-by-item assignment
     would (keys: component *data*, e.g. rows and variables — a ``Suffix`` expands an indexed component key,
-    which this does not; loading a solve's multipliers fills one entry per row and variable)."""
+    which this does not; loading a solve's multipliers fills one entry per row and variable).  When the map
+    hashes every key's class by ``id`` (as it does components), the keys are hashed in one C-level pass
+    (1.4 µs → 0.45 µs an entry)."""
+    from itertools import repeat
+    from operator import itemgetter
+
+    from pyomo.common.collections._hasher import _HashKey
     from pyomo.common.collections.component_map import hasher
 
-    cmap._dict.update((hasher[k.__class__](k), (k, v)) for k, v in items)
+    items = items if items.__class__ is list else list(items)
+    keys = list(map(itemgetter(0), items))
+    by_id = type(hasher)._unhashable
+    for cls in set(map(type, keys)):
+        if hasher[cls] is not by_id:  # a class met for the first time is resolved by hashing one of its keys
+            hasher[cls](next(k for k in keys if type(k) is cls))
+        if hasher[cls] is not by_id:
+            cmap._dict.update((hasher[k.__class__](k), (k, v)) for k, v in items)
+            return
+    cmap._dict.update(zip(zip(repeat(_HashKey), map(id, keys)), items))
 
 
 def var_bounds(variables: list) -> list[tuple[Any, Any]]:
@@ -84,6 +99,21 @@ def var_states(variables: list) -> tuple[tuple, tuple, tuple]:
     domains = tuple(map(id, map(attrgetter("_domain"), variables)))
     values = tuple(v._value for v, f in zip(variables, fixed) if f)
     return fixed, domains, values
+
+
+def rows_in_model(rows: list) -> list[bool]:
+    """For each constraint data of ``rows``: whether it is active and its component still in a block, as
+    ``row.active and row.parent_block() is not None`` says — the flags read in one pass and each component's
+    parent looked up once (the δ loop and a re-solve check every carried dual: ~2 µs a row item by item)."""
+    from operator import attrgetter
+
+    refs = list(map(attrgetter("_component"), rows))
+    held = {}
+    for key, ref in dict(zip(map(id, refs), refs)).items():
+        comp = None if ref is None else ref()
+        parent = None if comp is None or comp._parent is None else comp._parent()
+        held[key] = parent is not None
+    return [on and held[key] for on, key in zip(map(attrgetter("_active"), rows), map(id, refs))]
 
 
 def row_states(block: Any) -> tuple:

@@ -186,6 +186,14 @@ def test_fill_map_is_item_by_item_assignment():
         for k, v in items:
             slow[k] = v
         assert list(fast.items()) == list(slow.items()) and fast[keys[0]] == 0.0
+    m.y = pe.Var()
+    for keys in ([m.y, m.x[1], m.c[2]], [m.x[3], "a label", (1, 2)]):  # a scalar's class; natively hashable keys
+        fast, slow = pe.ComponentMap(), pe.ComponentMap()
+        items = [(k, float(i)) for i, k in enumerate(keys)]
+        fill_map(fast, iter(items))
+        for k, v in items:
+            slow[k] = v
+        assert list(fast.items()) == list(slow.items()) and all(fast[k] == v for k, v in items)
 
 
 def test_var_and_row_states_are_what_the_public_attributes_give():
@@ -213,3 +221,29 @@ def test_var_and_row_states_are_what_the_public_attributes_give():
     rows = m.component_data_objects(pe.Constraint, active=True)
     assert row_states(m) == tuple((id(c), id(c.expr)) for c in rows)
     assert len(row_states(m)) == 3
+
+
+def test_rows_in_model_is_active_and_still_in_a_block():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import rows_in_model
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(3))
+    m.c = pe.Constraint(range(3), rule=lambda m, i: m.x[i] >= 0)
+    m.d = pe.Constraint(expr=m.x[0] <= 1)
+    m.gone = pe.Constraint(range(2), rule=lambda m, i: m.x[i] <= 5)
+    m.b = pe.Block()
+    m.b.e = pe.Constraint(expr=m.x[1] <= 2)
+    rows = [*m.c.values(), m.d, *m.gone.values(), m.b.e]
+    m.c[1].deactivate()
+    m.b.deactivate()  # a row of a deactivated block is still active and in a block
+    m.del_component(m.gone)
+
+    def kept(row):  # a deleted row's parent_block() fails inside Pyomo: it is not in the model
+        try:
+            return row.active and row.parent_block() is not None
+        except AttributeError:
+            return False
+
+    assert rows_in_model(rows) == [kept(row) for row in rows] == [True, False, True, True, False, False, True]

@@ -107,7 +107,7 @@ def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list)
     for name, values in (("ipopt_zL_out", reply.zl), ("ipopt_zU_out", reply.zu)):
         if name in suffixes:
             nonzero = np.flatnonzero(values)
-            fill_map(suffixes[name], ((variables[i], float(values[i])) for i in nonzero.tolist()))
+            fill_map(suffixes[name], zip(map(variables.__getitem__, nonzero.tolist()), values[nonzero].tolist()))
 
 
 class ModelOrder:

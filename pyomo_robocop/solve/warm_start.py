@@ -17,7 +17,7 @@ import numpy as np
 import pyomo.environ as pe
 from pyomo.core.base.constraint import ConstraintData
 
-from pyomo_robocop._pyomo_compat import fill_map
+from pyomo_robocop._pyomo_compat import fill_map, rows_in_model
 from pyomo_robocop.transform.complementarity import ComplementarityError
 
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
@@ -73,7 +73,11 @@ def carry_multipliers(model: pe.Block) -> None:
     """Send the bound multipliers Ipopt returned back in for the next solve; drop duals of rows that are
     not in the next NL file (deactivated or deleted), which the writer would warn about."""
     dual = model.component("dual")
-    stale = [c for c in dual if not _in_model(c)]
+    keys = list(dual.keys())
+    if all(issubclass(cls, ConstraintData) for cls in set(map(type, keys))):
+        stale = [c for c, kept in zip(keys, rows_in_model(keys)) if not kept]
+    else:
+        stale = [c for c in keys if not _in_model(c)]
     for c in stale:
         del dual[c]
     for out, inp in (("ipopt_zL_out", "ipopt_zL_in"), ("ipopt_zU_out", "ipopt_zU_in")):
