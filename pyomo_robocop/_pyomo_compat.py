@@ -117,17 +117,21 @@ def rows_in_model(rows: list) -> list[bool]:
 
 
 def row_states(block: Any) -> tuple:
-    """(id, id of the expression) of every active constraint of ``block`` and its active sub-blocks, in
-    ``component_data_objects(Constraint, active=True)`` order — read from the stored flag and expression (the
-    ``.nl`` cache takes this at every solve: the properties and the generator layers cost ~2 µs a row)."""
+    """Per constraint component of ``block`` and its active sub-blocks (``component_objects(Constraint,
+    active=True)`` order): the ids of its rows, their active flags and the ids of their expressions, in the
+    component's storage order, read from the stored attributes in one C-level pass each (the ``.nl`` cache
+    compares this at every solve to see that no row was added, removed, (de)activated or given a new
+    expression; ``values()`` walks the index set, ~0.3 µs a row, the storage ~0.01 µs)."""
+    from operator import attrgetter
+
     from pyomo.core.base.constraint import Constraint
 
-    return tuple(
-        (id(c), id(c._expr))
-        for comp in block.component_objects(Constraint, active=True, descend_into=True)
-        for c in comp.values()
-        if c._active
-    )
+    active, expr = attrgetter("_active"), attrgetter("_expr")
+    out = []
+    for comp in block.component_objects(Constraint, active=True, descend_into=True):
+        rows = list(comp._data.values())
+        out.append((tuple(map(id, rows)), tuple(map(active, rows)), tuple(map(id, map(expr, rows)))))
+    return tuple(out)
 
 
 def ampl_repn_visitor(export_defined_variables: bool, sorter: Any) -> Any:

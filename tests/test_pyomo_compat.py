@@ -218,9 +218,17 @@ def test_var_and_row_states_are_what_the_public_attributes_give():
         tuple(id(v.domain) for v in variables),
         (3.5,),
     )
-    rows = m.component_data_objects(pe.Constraint, active=True)
-    assert row_states(m) == tuple((id(c), id(c.expr)) for c in rows)
-    assert len(row_states(m)) == 3
+    states = row_states(m)  # the active blocks' constraint components: b.c and d (off is deactivated)
+    assert states == (
+        (tuple(map(id, m.b.c.values())), (True, False, True), tuple(id(c.expr) for c in m.b.c.values())),
+        ((id(m.d),), (True,), (id(m.d.expr),)),
+    ) or states == (
+        ((id(m.d),), (True,), (id(m.d.expr),)),
+        (tuple(map(id, m.b.c.values())), (True, False, True), tuple(id(c.expr) for c in m.b.c.values())),
+    )
+    m.b.c[2].set_value(m.x[2] >= 1)
+    m.b.c[0].deactivate()
+    assert row_states(m) != states
 
 
 def test_rows_in_model_is_active_and_still_in_a_block():
