@@ -67,11 +67,19 @@ def fill_map(cmap: Any, items: Any) -> None:
 def var_bounds(variables: list) -> list[tuple[Any, Any]]:
     """Each variable's ``bounds`` (lb, ub; None for none), as ``VarData.bounds`` gives them — read straight from
     the stored bounds where they are plain finite numbers or None on the ``Reals`` domain (``bounds`` resolves
-    domain and expression bounds at ~2 µs a variable; a live re-solve reads every variable's)."""
+    domain and expression bounds at ~2 µs a variable; a live re-solve reads every variable's): when all of them
+    are, in C-level passes, else variable by variable."""
     from math import isfinite
+    from operator import attrgetter
 
+    import numpy as np
     from pyomo.core.base.set import Reals
 
+    lower, upper = list(map(attrgetter("_lb"), variables)), list(map(attrgetter("_ub"), variables))
+    domains = set(map(id, map(attrgetter("_domain"), variables)))
+    if domains <= {id(Reals)} and set(map(type, lower)).union(map(type, upper)) <= _PLAIN_BOUND:
+        if not np.isinf(np.array([lower, upper], dtype=float)).any():  # None reads as NaN
+            return list(zip(lower, upper))
     out = []
     for v in variables:
         lb, ub = v._lb, v._ub
@@ -86,7 +94,16 @@ def var_bounds(variables: list) -> list[tuple[Any, Any]]:
     return out
 
 
+_PLAIN_BOUND = {float, int, type(None)}
 _FLOAT_INT = (float, int)
+
+
+def copy_map(source: Any, target: Any) -> None:
+    """Make the ``ComponentMap`` / ``Suffix`` ``target`` hold exactly the entries of ``source``, as clearing it
+    and assigning each item of ``source`` would (one C-level dict copy: a re-solve carries every bound
+    multiplier Ipopt returned into the next start)."""
+    target._dict.clear()
+    target._dict.update(source._dict)
 
 
 def var_states(variables: list) -> tuple[tuple, tuple, tuple]:

@@ -168,6 +168,31 @@ def test_var_bounds_are_those_pyomo_resolves():
     variables = [*m.x.values(), m.y, m.z]
     assert var_bounds(variables) == [v.bounds for v in variables]
     assert var_bounds([m.x[5], m.x[6], m.y]) == [(2.5, None), (None, 6.0), (0, 4)]
+    plain = [m.x[0], m.x[1], m.x[2], m.x[7]]  # all plain: the one-pass read
+    assert var_bounds(plain) == [v.bounds for v in plain] == [(None, None), (-3.0, None), (None, 7), (1.0, 1.0)]
+    for one in (m.x[3], m.x[4]):  # an infinite bound among plain ones is None, as Pyomo gives it
+        assert var_bounds([*plain, one]) == [v.bounds for v in (*plain, one)]
+
+
+def test_copy_map_is_clear_and_assign():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import copy_map
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(4))
+    source, fast, slow = (pe.Suffix(direction=pe.Suffix.IMPORT) for _ in range(3))
+    m.a, m.b, m.c = source, fast, slow
+    for i in (2, 0, 3):
+        source[m.x[i]] = float(i)
+    fast[m.x[1]] = slow[m.x[1]] = -1.0  # gone after the copy
+    copy_map(source, fast)
+    slow.clear()
+    for k, v in source.items():
+        slow[k] = v
+    assert list(fast.items()) == list(slow.items()) == [(m.x[2], 2.0), (m.x[0], 0.0), (m.x[3], 3.0)]
+    source[m.x[0]] = 9.0  # a copy, not a view
+    assert fast[m.x[0]] == 0.0
 
 
 def test_fill_map_is_item_by_item_assignment():

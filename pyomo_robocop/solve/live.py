@@ -174,24 +174,27 @@ class LiveStarts:
     whose keys and values are still those is sent from the reply's arrays without placing its entries again."""
 
     def __init__(self, variables: list, rows: list):
-        self.var_at = {id(v): i for i, v in enumerate(variables)}
-        self.row_at = {id(con): i for i, con in enumerate(rows)}
+        self.var_ids = np.fromiter(map(id, variables), np.int64, len(variables))
+        self.row_ids = list(map(id, rows))
+        self.var_at = dict(zip(self.var_ids.tolist(), range(len(variables))))
+        self.row_at = dict(zip(self.row_ids, range(len(rows))))
         self.n, self.m = len(variables), len(rows)
         self.loaded: dict[str, tuple[list, list, np.ndarray]] = {}
 
     def remember(self, model: pe.Block, reply: ServerReply) -> None:
-        """Keep what :func:`load_point` loaded from ``reply`` (keys, values, and the array they came from)."""
+        """Keep what :func:`load_point` loaded from ``reply``: the keys' ids and the values it put into each
+        import suffix (every row's dual; the nonzero bound multipliers, in the file's order), and the array
+        they came from."""
         suffixes = dict(active_import_suffix_generator(model))
         self.loaded = {}
-        for out, inp, values in (
-            ("dual", "dual", reply.duals),
-            ("ipopt_zL_out", "ipopt_zL_in", reply.zl),
-            ("ipopt_zU_out", "ipopt_zU_in", reply.zu),
-        ):
+        if "dual" in suffixes and reply.duals is not None:
+            self.loaded["dual"] = (self.row_ids, reply.duals.tolist(), reply.duals)
+        pairs = (("ipopt_zL_out", "ipopt_zL_in", reply.zl), ("ipopt_zU_out", "ipopt_zU_in", reply.zu))
+        for out, inp, values in pairs:
             if out in suffixes and values is not None:
-                items = list(suffixes[out].items())
-                keys, held = list(map(id, map(itemgetter(0), items))), list(map(itemgetter(1), items))
-                self.loaded[inp] = (keys, held, values if out == "dual" else np.where(values != 0, values, 0.0))
+                nonzero = np.flatnonzero(values)
+                placed = np.where(values != 0, values, 0.0)  # as a suffix of the nonzero ones is placed
+                self.loaded[inp] = (self.var_ids[nonzero].tolist(), values[nonzero].tolist(), placed)
 
     def arrays(self, lists: dict[str, list], place: Any) -> tuple:
         """(row duals, zL, zU) to send — None for a start not given — from the active export suffixes

@@ -17,7 +17,7 @@ import numpy as np
 import pyomo.environ as pe
 from pyomo.core.base.constraint import ConstraintData
 
-from pyomo_robocop._pyomo_compat import fill_map, rows_in_model
+from pyomo_robocop._pyomo_compat import copy_map, fill_map, rows_in_model
 from pyomo_robocop.transform.complementarity import ComplementarityError
 
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
@@ -81,9 +81,7 @@ def carry_multipliers(model: pe.Block) -> None:
     for c in stale:
         del dual[c]
     for out, inp in (("ipopt_zL_out", "ipopt_zL_in"), ("ipopt_zU_out", "ipopt_zU_in")):
-        source, target = model.component(out), model.component(inp)
-        target.clear()
-        fill_map(target, source.items())
+        copy_map(model.component(out), model.component(inp))
 
 
 @dataclass
