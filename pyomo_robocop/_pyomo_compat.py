@@ -69,16 +69,17 @@ def var_bounds(variables: list) -> list[tuple[Any, Any]]:
     the stored bounds where they are plain finite numbers or None on the ``Reals`` domain (``bounds`` resolves
     domain and expression bounds at ~2 µs a variable; a live re-solve reads every variable's): when all of them
     are, in C-level passes, else variable by variable."""
+    from functools import partial
     from math import isfinite
-    from operator import attrgetter
+    from operator import attrgetter, is_not
 
-    import numpy as np
     from pyomo.core.base.set import Reals
 
     lower, upper = list(map(attrgetter("_lb"), variables)), list(map(attrgetter("_ub"), variables))
     domains = set(map(id, map(attrgetter("_domain"), variables)))
     if domains <= {id(Reals)} and set(map(type, lower)).union(map(type, upper)) <= _PLAIN_BOUND:
-        if not np.isinf(np.array([lower, upper], dtype=float)).any():  # None reads as NaN
+        given = partial(is_not, None)
+        if all(map(isfinite, filter(given, lower))) and all(map(isfinite, filter(given, upper))):
             return list(zip(lower, upper))
     out = []
     for v in variables:
