@@ -60,13 +60,14 @@ def set_profile(tr: Transcription, kind: str, index: int, profile: Callable[[np.
     variables, grid = variable_points(tr, kind, index)
     scale = time_scale(tr)
     values = np.asarray(profile(grid * scale), dtype=float) * (scale if kind == "dx" else 1.0)
-    for var, value in zip(variables, values):
+    for var, value in zip(variables, values.tolist()):
         if not var.fixed:
-            var.set_value(float(value), skip_validation=True)
+            var.set_value(value, skip_validation=True)
     if kind == "x" and tr.method == "direct" and tr.scheme != "legendre":
-        nodes = tr.data.times
-        for e in range(1, tr.sizes.T):
-            tr.block.x[e, 0, index].set_value(float(np.interp(nodes[e], grid, values)), skip_validation=True)
+        copies = np.interp(np.asarray(tr.data.times[1 : tr.sizes.T], dtype=float), grid, values).tolist()
+        x = tr.block.x
+        for e, value in enumerate(copies, start=1):
+            x[e, 0, index].set_value(value, skip_validation=True)
 
 
 def guess_from_result(tr: Transcription, result: Any) -> bool:
