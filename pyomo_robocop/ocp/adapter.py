@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import pyomo.environ as pe
 
+from pyomo_robocop.model.grid import set_time_scale
 from pyomo_robocop.model.symbolic import unwrap
 from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.ocp.checks import FreeTime, guess_values
@@ -185,6 +186,9 @@ class FreeTimeTranscription(Transcription):
     """A :class:`Transcription` of a time-scaled OCP (τ ∈ [0, 1]); ``block.p[final_time_index]`` is t_f."""
 
     final_time_index: int = 0
+
+    def __post_init__(self) -> None:
+        set_time_scale(self.block, self.final_time_var)  # read by robocop.fesd: its lengths are fractions of τ
 
     @property
     def final_time_var(self) -> Any:

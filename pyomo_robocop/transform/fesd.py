@@ -15,7 +15,7 @@ kink: the error is O(h) whatever the order.  FESD makes the grid part of the sol
 1. **Element lengths** ``h_e`` are variables, ``(1 − γ) ĥ_e ≤ h_e ≤ (1 + γ) ĥ_e`` around the nominal ĥ_e
    (0 < γ < 1), and their sum is fixed — over the horizon, or over each group of ``elements_per_group``
    consecutive elements (the control intervals of held controls, so the control grid stays where it was).
-   With a free final time the model is in scaled time τ and the sum is the scaled horizon: t_f stays free.
+   With a free final time see *Free final time* below.
    Each element is stretched by s_e = h_e/ĥ_e: every derivative in the model's rows (not in the
    discretisation's own rows, which define it on the nominal grid) becomes (ĥ_e/h_e)·dx/dt̂, and every term of
    the running cost (the transcription's ``running_cost``; a pyomo.dae ``Integral`` over time) is scaled by
@@ -37,6 +37,20 @@ kink: the error is O(h) whatever the order.  FESD makes the grid part of the sol
    ρ·Σ((h_e − ĥ_e)/ĥ)², ``"none"`` adds nothing.  Unlike nosnoc the differences are divided by the nominal
    length ĥ, so ρ is unit-free (nosnoc's ρ_h = 1 on seconds² is ~1e-6 on the 0.08 s motor).
 
+**Free final time.**  A time-scaled model (``OCP(tf=(lb, ub))``: τ ∈ [0, 1], t = t_f·τ, dx/dτ = t_f·f, the
+running cost t_f·L over τ; or a pyomo.dae model written that way, ``time_scale=`` its t_f) keeps its lengths
+h_e in τ: fractions of the unit horizon, Σh = 1 (per group: the group's nominal share), and t_f multiplies
+them — element e lasts t_f·h_e.  The other choice, lengths H_e in seconds with ΣH = t_f, is the same set of
+trajectories (H_e = t_f·h_e) but makes the bounds (1 ± γ)·t_f·ĥ_e and the sum rows bilinear in t_f and puts
+t_f into every stretched derivative; in τ the transcription's rows keep their t_f·f, the stretch ĥ_e/h_e is the
+one above, and the bounds and sums stay linear.  Switch detection is unchanged (it reads no length), and the
+step equilibration's differences (h_e − h_{e−1})/ĥ are the same number in τ and in seconds, so ρ keeps its
+meaning.  Results are reported in physical time: :attr:`Fesd.boundaries` end at t_f, :meth:`Fesd.retime`
+indexes a result by t_f·τ (its ``tau`` column the FESD τ).  A term of the running cost that reads no point
+(t_f·L with an L free of the variables at the points) is left as it is: its density is the same in every
+element, so its quadrature Σ_e ĥ_e·w·L equals Σ_e h_e·w·L.  ``heuristic_mean`` pulls the grid to the nominal
+one, and with a free t_f that pulls t_f to where a switch falls on a nominal boundary: prefer the default.
+
 A switch is only seen by a pair whose element's last point is its right end: Radau (any ncp) and implicit
 Euler; Legendre and explicit Euler are refused.  The new components go on one block (``_robocop_fesd``):
 ``h``, ``horizon`` (the sums), ``cross_boundary`` (a pyomo.mpec Complementarity), ``equilibration`` (an
@@ -55,10 +69,11 @@ import pyomo.environ as pe
 from pyomo.common.config import In
 from pyomo.common.modeling import unique_component_name
 from pyomo.core.base.transformation import Transformation, TransformationFactory
-from pyomo.core.expr.visitor import replace_expressions
+from pyomo.core.expr.visitor import identify_variables, replace_expressions
 from pyomo.mpec import Complementarity, complements
 
 from pyomo_robocop.errors import RobocopError
+from pyomo_robocop.model.grid import time_scale
 from pyomo_robocop.transform.config import config_from_table
 from pyomo_robocop.transform.fesd_layout import Layout, read_layout, side_value
 from pyomo_robocop.transform.fesd_sums import add_summed_pairs, lifted_indicators
@@ -112,6 +127,12 @@ CONFIG = config_from_table(
             "one pair per two points, or G(e, j) ⊥ ΣH(e) (nosnoc's summed form; robocop.transform.fesd_sums)",
         ),
         ("time", None, _optional, "the ContinuousSet of a pyomo.dae model (default: its only one)"),
+        (
+            "time_scale",
+            None,
+            _optional,
+            "t_f of a time-scaled model (a scalar Var or its name; t = t_f·τ); default: the recorded free t_f",
+        ),
         ("running_cost", None, _optional, "Expressions integrated over time (default: running_cost / Integrals)"),
         ("block_name", "_robocop_fesd", str, "name of the block the new components go on"),
     ],
@@ -120,36 +141,74 @@ CONFIG = config_from_table(
 
 @dataclass
 class Fesd:
-    """What ``robocop.fesd`` added: ``block`` (with ``h``), the nominal boundaries ``nominal`` t̂_0 … t̂_T and the
-    element groups whose lengths sum to their nominal span."""
+    """What ``robocop.fesd`` added: ``block`` (with ``h``), the nominal boundaries ``nominal`` t̂_0 … t̂_T (the
+    model's own time: τ for a free final time), the element groups whose lengths sum to their nominal span and,
+    for a time-scaled model, ``scale``: the variable t_f with physical time t = t_f·τ (None: the model's time
+    is physical)."""
 
     block: Any
     nominal: np.ndarray
     groups: list[list[int]]
     step_equilibration: str
+    scale: Any = None
 
     @property
-    def lengths(self) -> np.ndarray:
-        """The element lengths h_e at the model's current point (the model's time unit)."""
+    def time_scale(self) -> float:
+        """t_f at the model's current point (physical time = t_f·τ); 1 for a model in physical time."""
+        return 1.0 if self.scale is None else float(pe.value(self.scale))
+
+    @property
+    def h(self) -> np.ndarray:
+        """The element lengths h_e in the model's own time (fractions of the unit horizon for a free t_f)."""
         return np.array([pe.value(self.block.h[e]) for e in range(len(self.nominal) - 1)])
 
     @property
+    def lengths(self) -> np.ndarray:
+        """The element lengths in physical time at the model's current point: t_f·h_e (h_e for a fixed time)."""
+        return self.time_scale * self.h
+
+    @property
     def boundaries(self) -> np.ndarray:
-        """t_0 … t_T of the current point: t_0 + cumulative h."""
-        return self.nominal[0] + np.concatenate(([0.0], np.cumsum(self.lengths)))
+        """t_0 … t_T of the current point in physical time (the last is t_f for a free final time)."""
+        return self.time_scale * self._model_boundaries()
+
+    def _model_boundaries(self) -> np.ndarray:
+        return self.nominal[0] + np.concatenate(([0.0], np.cumsum(self.h)))
+
+    def _model_time(self, nominal_time: Any, element: Any) -> np.ndarray:
+        t, e = np.asarray(nominal_time, dtype=float), np.asarray(element, dtype=int)
+        stretch = self.h / np.diff(self.nominal)
+        return self._model_boundaries()[e] + (t - self.nominal[e]) * stretch[e]
 
     def time_of(self, nominal_time: Any, element: Any) -> np.ndarray:
-        """The FESD time of points given by their nominal time and element (arrays of equal length)."""
-        t, e = np.asarray(nominal_time, dtype=float), np.asarray(element, dtype=int)
-        scale = self.lengths / np.diff(self.nominal)
-        return self.boundaries[e] + (t - self.nominal[e]) * scale[e]
+        """The FESD time (physical) of points given by their nominal time in the model's own time and their
+        element (arrays of equal length)."""
+        return self.time_scale * self._model_time(nominal_time, element)
 
     def retime(self, result: Any) -> Any:
-        """``result`` with every frame that has an ``element`` column indexed by FESD time (in place)."""
-        for value in vars(result).values():
-            if hasattr(value, "columns") and "element" in value.columns:
-                index = self.time_of(value.index.to_numpy(), value["element"].to_numpy())
-                value.index = type(value.index)(index, name=value.index.name)
+        """``result`` (of this model) in FESD time, in place: every frame with an ``element`` column indexed by
+        the points' physical FESD times — of a time-scaled model's result (indexed by t_f·τ̂, with a column
+        ``tau``: :class:`~pyomo_robocop.ocp.adapter.FreeTimeTranscription`) by t_f·τ with ``tau`` the FESD τ —
+        and the derivatives as rates in that time (divided by each element's stretch h_e/ĥ_e).  A second call
+        changes nothing."""
+        if result.info.get("fesd_retimed"):
+            return result
+        stretch = self.h / np.diff(self.nominal)
+        frames = [getattr(result, name, None) for name in getattr(result, "__dataclass_fields__", vars(result))]
+        for frame in [*frames, result.info.get("slacks")]:
+            if not (hasattr(frame, "columns") and "element" in frame.columns):
+                continue
+            element = frame["element"].to_numpy()
+            scaled = "tau" in frame.columns
+            nominal = frame["tau"].to_numpy() if scaled else frame.index.to_numpy()
+            model_time = self._model_time(nominal, element)
+            if scaled:
+                frame["tau"] = model_time
+            frame.index = type(frame.index)(self.time_scale * model_time, name=frame.index.name)
+            if frame is result.derivatives:
+                rates = [c for c in frame.columns if c not in ("tau", "element", "point")]
+                frame[rates] = frame[rates].to_numpy() / stretch[element][:, None]
+        result.info["fesd_retimed"] = True
         return result
 
     def equilibration_value(self) -> float:
@@ -186,6 +245,7 @@ class FiniteElementsWithSwitchDetection(Transformation):
         if get_fesd(model) is not None:
             raise FesdError(f"robocop.fesd was already applied to {model.name}")
         layout = read_layout(model, config.time, config.running_cost, FesdError)
+        scale = _time_scale(model, config.time_scale, layout)
         groups = _groups(len(layout.nominal) - 1, config.elements_per_group)
         blk = pe.Block()
         model.add_component(unique_component_name(model, config.block_name), blk)
@@ -196,7 +256,43 @@ class FiniteElementsWithSwitchDetection(Transformation):
         else:
             _add_cross_pairs(blk, layout)
         _add_equilibration(model, blk, layout, groups, config)
-        model.private_data().record = Fesd(blk, layout.nominal, groups, config.step_equilibration)
+        model.private_data().record = Fesd(blk, layout.nominal, groups, config.step_equilibration, scale)
+
+
+def _time_scale(model: pe.Block, given: Any, layout: Layout) -> Any:
+    """t_f of a time-scaled model (t = t_f·τ): ``given`` (a scalar Var or its name), else the free final time
+    the package's transcription recorded; None for a model in physical time."""
+    ocp = model.component("ocp")
+    recorded = time_scale(ocp) if isinstance(ocp, pe.Block) else None
+    if given is None:
+        var = recorded
+    else:
+        var = model.find_component(given) if isinstance(given, str) else given
+        if var is None or isinstance(var, pe.Component) and var.is_indexed() or not _is_var(var):
+            raise FesdError(f"time_scale={given!r} is not a scalar Var of {model.name}")
+        if recorded is not None and var is not recorded:
+            raise FesdError(
+                f"time_scale={var.name}: {model.name}'s time is already scaled by its free final time "
+                f"{recorded.name}; leave time_scale unset"
+            )
+    if var is None:
+        return None
+    low = var.value if var.fixed else var.lb
+    if low is None or not low > 0:
+        raise FesdError(
+            f"time_scale {var.name} needs a positive lower bound (it has {low}): the element lengths are "
+            "t_f·h_e and must stay > 0 — bound it, e.g. tf=(lb, ub) with lb > 0"
+        )
+    if not any(any(v is var for v in identify_variables(row.body)) for row in layout.rows):
+        raise FesdError(
+            f"time_scale {var.name} appears in none of the rows with a derivative: it does not scale the "
+            "dynamics (dx/dτ = t_f·f(x, u)) — give the variable that does, or none for a model in physical time"
+        )
+    return var
+
+
+def _is_var(obj: Any) -> bool:
+    return getattr(obj, "is_variable_type", lambda: False)()
 
 
 def _groups(n_elements: int, size: int | None) -> list[list[int]]:
@@ -228,7 +324,10 @@ def _stretch(layout: Layout, blk: pe.Block) -> None:
     for con in layout.rows:
         con.set_value(replace_expressions(con.expr, substitute, remove_named_expressions=False))
     for expression, terms in layout.running_cost:
-        expression.set_value(sum(term * (blk.h[e] / float(nominal[e])) for term, e in terms))
+        # a term that reads no point (e = None: t_f·L with L free of the states, e.g. 0·t_f) has the same
+        # density in every element: its quadrature Σ_e ĥ_e·w·L = L·Σĥ equals L·Σh, the lengths keep their sums
+        scaled = [term if e is None else term * (blk.h[e] / float(nominal[e])) for term, e in terms]
+        expression.set_value(sum(scaled))
 
 
 def _add_cross_pairs(blk: pe.Block, layout: Layout) -> None:

@@ -46,7 +46,7 @@ class Layout:
     nominal: np.ndarray
     derivatives: list[tuple[Any, int]] = field(default_factory=list)
     rows: list[Any] = field(default_factory=list)
-    running_cost: list[tuple[Any, list[tuple[Any, int]]]] = field(default_factory=list)
+    running_cost: list[tuple[Any, list[tuple[Any, int | None]]]] = field(default_factory=list)
     pairs: dict[tuple, list[list[tuple[Any, Any]]]] = field(default_factory=dict)
     conditions: list[Any] = field(default_factory=list)
 
@@ -169,14 +169,19 @@ def _rows(model: pe.Block, derivatives: list, skip: set[int]) -> list[Any]:
     return rows
 
 
-def _split_terms(expression: Any, point_of: dict, element: Any, error: type[Exception]) -> list[tuple[Any, int]]:
-    """The running cost's terms, each with the element whose points it reads."""
+def _split_terms(
+    expression: Any, point_of: dict, element: Any, error: type[Exception]
+) -> list[tuple[Any, int | None]]:
+    """The running cost's terms, each with the element whose points it reads (None: it reads no point)."""
     expr = expression.expr
     terms = list(expr.args) if isinstance(expr, SumExpression) else [expr]
     out = []
     for term in terms:
         points = {point_of[id(v)] for v in identify_variables(term) if id(v) in point_of}
         elements = {element(p) for p in points}
+        if not elements:
+            out.append((term, None))
+            continue
         if len(elements) != 1:
             raise error(
                 f"{expression.name}: a term reads points of {len(elements)} elements ({term}); robocop.fesd "
