@@ -50,6 +50,7 @@ indexes a result by t_f·τ (its ``tau`` column the FESD τ).  A term of the run
 (t_f·L with an L free of the variables at the points) is left as it is: its density is the same in every
 element, so its quadrature Σ_e ĥ_e·w·L equals Σ_e h_e·w·L.  ``heuristic_mean`` pulls the grid to the nominal
 one, and with a free t_f that pulls t_f to where a switch falls on a nominal boundary: prefer the default.
+Group boundaries (``elements_per_group``) are fixed fractions of τ, so a switch lying on one ties t_f to it.
 
 A switch is only seen by a pair whose element's last point is its right end: Radau (any ncp) and implicit
 Euler; Legendre and explicit Euler are refused.  The new components go on one block (``_robocop_fesd``):
