@@ -90,8 +90,9 @@ def test_without_fesd_the_free_time_block_misses_the_stop(ipopt):
     assert abs(res.parameters["tf"] - 1.5) > 1e-2 or abs(res.states["p"].iloc[-1] - 0.5) > 1e-3
 
 
-def test_minimum_time_through_a_friction_switch(ipopt):
-    res, fesd = solve_fesd(minimum_time_push())
+@pytest.mark.parametrize("cross", ["pairs", "sum"])
+def test_minimum_time_through_a_friction_switch(ipopt, cross):
+    res, fesd = solve_fesd(minimum_time_push(), cross_complementarity=cross)
     tf = res.parameters["tf"]
     assert res.status == "optimal"
     assert tf == pytest.approx(MIN_TIME, abs=1e-6)
@@ -105,7 +106,10 @@ def test_minimum_time_through_a_friction_switch(ipopt):
     assert sim.states[-1, 0] == pytest.approx(0.5, abs=1e-6)  # the re-simulated push reaches p = 0.5 at t_f
     states = ns.boundary_states(fesd.retime(res), ["p", "v"]).to_numpy()
     assert np.abs(states[:, 0] - sim.states[:, 0]).max() < 1e-6 and np.abs(states - sim.states)[:-1].max() < 1e-6
-    # on the same nominal grid without FESD the switch falls inside element 1: t_f is off by 5e-2
+
+
+def test_without_fesd_minimum_time_is_off(ipopt):
+    """On the same nominal grid the switch at t = 1/3 falls inside element 1: t_f = 1.535 against 1.488."""
     plain = minimum_time_push().solve("radau", 2, tol=1e-6, progress=False)
     assert abs(plain.parameters["tf"] - MIN_TIME) > 1e-2
 
