@@ -41,13 +41,16 @@ def sliding_block(T: int = 8) -> prc.OCP:
     return ocp
 
 
-def minimum_time_push(T: int = 8) -> prc.OCP:
+def minimum_time_push(T: int = 8, running: bool = False) -> prc.OCP:
     ocp = prc.OCP(T=T, tf=(0.5, 4.0), tf_init=2.0)
     ocp.state("p", start=0.0, end=0.5)
     ocp.state("v", start=-1.0)
     ocp.control("u", lb=-2.0, ub=2.0)
     friction(ocp)
-    ocp.add_objective(terminal=lambda v: v.tf)
+    if running:  # ∫ 1 dt: the transcription's terms t_f·ĥ_e·w_k·1 read no point
+        ocp.add_objective(running=lambda v: 1.0)
+    else:
+        ocp.add_objective(terminal=lambda v: v.tf)
     return ocp
 
 
@@ -106,6 +109,13 @@ def test_minimum_time_through_a_friction_switch(ipopt, cross):
     assert sim.states[-1, 0] == pytest.approx(0.5, abs=1e-6)  # the re-simulated push reaches p = 0.5 at t_f
     states = ns.boundary_states(fesd.retime(res), ["p", "v"]).to_numpy()
     assert np.abs(states[:, 0] - sim.states[:, 0]).max() < 1e-6 and np.abs(states - sim.states)[:-1].max() < 1e-6
+
+
+def test_minimum_time_as_a_running_cost(ipopt):
+    """Terms that read no point stay as they are: Σ_e ĥ_e·t_f = t_f = Σ_e h_e·t_f."""
+    res, fesd = solve_fesd(minimum_time_push(running=True))
+    assert res.status == "optimal" and res.parameters["tf"] == pytest.approx(MIN_TIME, abs=1e-6)
+    assert res.objective - fesd.equilibration_value() == pytest.approx(res.parameters["tf"], abs=1e-9)
 
 
 def test_without_fesd_minimum_time_is_off(ipopt):
