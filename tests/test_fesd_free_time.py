@@ -8,8 +8,8 @@ Two cases with closed forms, Coulomb friction (m = 1, F = 1), v̇ = u − sign(v
 * minimum time to p = 0.5 from p = 0, v = −1 with |u| ≤ 2: push with u = 2 all along (v̇ = 3 while the block
   still moves left, 1 after the friction has switched at t = 1/3, where p = −1/6), so
   t_f = 1/3 + √(2·(0.5 + 1/6)) = 1/3 + √(4/3) — the friction switch decides t_f.
-Both end their δ loops at tol 1e-6 (the examples' tol): where a crossing lands on a boundary, the pair of the
-switching point is biactive (v = 0 there) and the residual stalls at ~2e-8, with or without a free t_f."""
+Most end their δ loops at tol 1e-6 (the examples' tol); where a crossing lands on a boundary the pair of the
+switching point is biactive (v = 0 there), and at the default tol the loop ends by polishing (the last test)."""
 
 from __future__ import annotations
 
@@ -197,3 +197,18 @@ def test_bad_time_scales():
     tr = sliding_block(4).transcribe("radau", 1)
     with pytest.raises(FesdError, match="already scaled by its free final time"):
         pe.TransformationFactory("robocop.fesd").apply_to(tr.model, time_scale=tr.block.u[0, 1, 0])
+
+
+def test_a_crossing_on_a_boundary_is_confirmed_by_polishing(ipopt):
+    """At the default tol (1e-8) the residual stalls at ~2e-8: the switching point's pair is biactive.  The
+    tightened NLP fixes λ(e, end) = 0 once per pair that holds it (its own, the cross pairs, FESD's boundary
+    pairs), and Ipopt stops with 'too few degrees of freedom'; the polish that fixes a shared side once
+    confirms the point: residual 0."""
+    tr = minimum_time_push().transcribe("radau", 2)
+    pe.TransformationFactory("robocop.fesd").apply_to(tr.model)
+    res = prc.solve_ocp_mpcc(tr, progress=False)
+    assert res.status == "optimal" and res.info["residual"] <= 1e-12
+    assert "a side shared by pairs fixed once" in res.info["certificate"].note
+    assert res.parameters["tf"] == pytest.approx(MIN_TIME, abs=1e-7)
+    polish = res.info["trace"].query("kind == 'polish'")["status"].tolist()
+    assert polish == ["failed", "optimal"]  # the repeated rows, then each shared side once

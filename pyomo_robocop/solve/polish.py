@@ -4,8 +4,13 @@ The relaxation is switched off and each pair's smaller side fixed to 0 by an equ
 biactive pairs): the NLP at δ = 0 with the active set the loop found.  If that solve does not confirm the
 point, a second one fixes the other side of the *undecided* pairs (smaller side > ``tol`` and within a factor
 1/:data:`UNDECIDED_RATIO` of the larger: near a degenerate solution both sides stall at ~√(Ipopt's feasibility
-tolerance)).  A polished point is kept when Ipopt solves it to optimality and its residual is ≤ ``tol``; the
-certificate then holds the multipliers of the biactive rows (:mod:`pyomo_robocop.solve.certificate`).
+tolerance)).  If neither confirms it and a zero side is shared by several pairs (cross complementarity:
+λ(e, k) is the H of every pair G(e, j) ⊥ H(e, k) and of FESD's boundary pairs), a last solve fixes each shared
+side by one row: the same NLP without the repeated rows, whose rank-deficient Jacobian made Ipopt fail at a
+FESD switch that is a crossing (both sides of its pair 0).  That solve runs only after the others failed, so
+every point they confirm stays as it was.  A polished point is kept when Ipopt solves it to optimality and its
+residual is ≤ ``tol``; the certificate then holds the multipliers of the biactive rows
+(:mod:`pyomo_robocop.solve.certificate`).
 """
 
 from __future__ import annotations
@@ -34,15 +39,19 @@ def attempt_polish(state: LoopState) -> bool:
     config, record = state.config, state.record
     before = save_point(state.model, state.variables, record.delta.value)
     undecided = undecided_pairs(record, config.biactive_tol, config.tol)
-    for flip in [frozenset()] + ([undecided] if undecided else []):
+    attempts = [(frozenset(), False)] + ([(undecided, False)] if undecided else [])
+    if shared_sides(record, config.biactive_tol):
+        attempts.append((frozenset(), True))
+    for flip, once in attempts:
         t0 = time.perf_counter()
-        run, res, multipliers = tightened_solve(state, flip)
+        run, res, multipliers = tightened_solve(state, flip, once)
         record_step(state, "polish", run, res, time.perf_counter() - t0)
         if run.status == "optimal" and within_tol(res, config):
             state.last_run = run
             side = f"larger side for {len(flip)} undecided pair(s), else smaller" if flip else "smaller side"
             note = (
-                f"polished: tightened NLP (relaxation off, {side} of each pair = 0) solved to optimality; "
+                f"polished: tightened NLP (relaxation off, {side} of each pair = 0"
+                f"{', a side shared by pairs fixed once' if once else ''}) solved to optimality; "
                 "stationarity from the multipliers of the biactive rows"
             )
             state.certificate = polished(res, record.n_pairs, multipliers, config.tol, note)
@@ -67,16 +76,17 @@ def undecided_pairs(record: Relaxation, biactive_tol: float, tol: float) -> froz
 
 
 def tightened_solve(
-    state: LoopState, flip: frozenset[str] = frozenset()
+    state: LoopState, flip: frozenset[str] = frozenset(), once: bool = False
 ) -> tuple[IpoptRun, Residual, dict[str, tuple[float, float]]]:
     """Solve the tightened NLP at the current point (the pairs named in ``flip`` get their larger side fixed
-    instead of the smaller); every change to the model is undone before returning.  Returns the run, the
-    residual at its point and (ν_G, ν_H) of each pair with both sides fixed."""
+    instead of the smaller; ``once``: a side shared by pairs gets one row); every change to the model is undone
+    before returning.  Returns the run, the residual at its point and (ν_G, ν_H) of each pair with both sides
+    fixed."""
     model, record = state.model, state.record
     b = record.block
     relax, objective = b.component("relax"), b.component("objective")
     b.polish_rows = pe.ConstraintList()
-    changed, rows = _fix_sides(record, state.config.biactive_tol, flip, b.polish_rows)
+    changed, rows = _fix_sides(record, state.config.biactive_tol, flip, b.polish_rows, once)
     if relax is not None:
         relax.deactivate()
     if objective is not None:
@@ -125,26 +135,43 @@ def _polish_run(state: LoopState, opts: dict[str, Any]) -> IpoptRun:
         cache.close()
 
 
-def _fix_sides(
-    record: Relaxation, biactive_tol: float, flip: frozenset[str], polish_rows: Any
-) -> tuple[list[tuple[Any, Any, float | None, str]], dict[str, list[Any]]]:
-    """Add a row ``side == 0`` for each pair's zero side(s) and free the variable bound it replaces (so the
-    row's dual is the whole multiplier; a domain bound counts too).  Returns the changed bounds (to undo) and
-    each pair's rows."""
-    changed: list[tuple[Any, Any, float | None, str]] = []
-    rows: dict[str, list[Any]] = {}
+def _zero_sides(record: Relaxation, biactive_tol: float, flip: frozenset[str]) -> list[tuple[str, Any]]:
+    """(pair name, side) for each side the tightened NLP fixes to 0: the smaller one (the larger for a pair in
+    ``flip``), both for a biactive pair."""
+    out = []
     for pair in record.relaxed:
         G, H = side_value(pair.G), side_value(pair.H)
         both = max(G, H) <= biactive_tol
         g_smaller = (G <= H) != (pair.name in flip)
-        zero_sides = [pair.G, pair.H] if both else ([pair.G] if g_smaller else [pair.H])
-        rows[pair.name] = []
-        for side in zero_sides:
-            var = side.var
-            changed.append((var, var.domain, var.lb if side.bound == "lb" else var.ub, side.bound))
-            var.domain = pe.Reals
-            (var.setlb if side.bound == "lb" else var.setub)(None)
-            rows[pair.name].append(polish_rows.add(side.expr == 0))
+        out.extend((pair.name, side) for side in ([pair.G, pair.H] if both else [pair.G if g_smaller else pair.H]))
+    return out
+
+
+def shared_sides(record: Relaxation, biactive_tol: float) -> bool:
+    """Whether a side the tightened NLP fixes is a side of more than one pair (the same variable and bound)."""
+    keys = [(id(side.var), side.bound) for _, side in _zero_sides(record, biactive_tol, frozenset())]
+    return len(set(keys)) < len(keys)
+
+
+def _fix_sides(
+    record: Relaxation, biactive_tol: float, flip: frozenset[str], polish_rows: Any, once: bool = False
+) -> tuple[list[tuple[Any, Any, float | None, str]], dict[str, list[Any]]]:
+    """Add a row ``side == 0`` for each pair's zero side(s) (``once``: one row for a side several pairs share)
+    and free the variable bound it replaces (so the row's dual is the whole multiplier; a domain bound counts
+    too).  Returns the changed bounds (to undo) and each pair's rows."""
+    changed: list[tuple[Any, Any, float | None, str]] = []
+    rows: dict[str, list[Any]] = {pair.name: [] for pair in record.relaxed}
+    made: dict[tuple[int, str], Any] = {}
+    for name, side in _zero_sides(record, biactive_tol, flip):
+        var, key = side.var, (id(side.var), side.bound)
+        if once and key in made:
+            rows[name].append(made[key])
+            continue
+        changed.append((var, var.domain, var.lb if side.bound == "lb" else var.ub, side.bound))
+        var.domain = pe.Reals
+        (var.setlb if side.bound == "lb" else var.setub)(None)
+        made[key] = polish_rows.add(side.expr == 0)
+        rows[name].append(made[key])
     return changed, rows
 
 
