@@ -200,9 +200,9 @@ def test_bad_time_scales():
 
 
 def test_a_crossing_on_a_boundary_is_confirmed_by_polishing(ipopt):
-    """At the default tol (1e-8) the residual stalls at ~2e-8: the switching point's pair is biactive.  The
-    tightened NLP fixes λ(e, end) = 0 once per pair that holds it (its own, the cross pairs, FESD's boundary
-    pairs), and Ipopt stops with 'too few degrees of freedom'; the polish that fixes a shared side once
+    """At the default tol (1e-8) the residual stalls at ~2e-8: the switching point's pair is biactive.  With
+    λ(e, end) = 0 fixed once per pair that holds it (its own, the cross pairs, FESD's boundary pairs) Ipopt
+    stopped with 'too few degrees of freedom'; the polish fixes a shared side once and its first solve
     confirms the point: residual 0."""
     tr = minimum_time_push().transcribe("radau", 2)
     pe.TransformationFactory("robocop.fesd").apply_to(tr.model)
@@ -211,4 +211,4 @@ def test_a_crossing_on_a_boundary_is_confirmed_by_polishing(ipopt):
     assert "a side shared by pairs fixed once" in res.info["certificate"].note
     assert res.parameters["tf"] == pytest.approx(MIN_TIME, abs=1e-7)
     polish = res.info["trace"].query("kind == 'polish'")["status"].tolist()
-    assert polish == ["failed", "optimal"]  # the repeated rows, then each shared side once
+    assert polish == ["optimal"]  # each shared side fixed once: no solve of the repeated rows first

@@ -4,11 +4,12 @@ The relaxation is switched off and each pair's smaller side fixed to 0 by an equ
 biactive pairs): the NLP at δ = 0 with the active set the loop found.  If that solve does not confirm the
 point, a second one fixes the other side of the *undecided* pairs (smaller side > ``tol`` and within a factor
 1/:data:`UNDECIDED_RATIO` of the larger: near a degenerate solution both sides stall at ~√(Ipopt's feasibility
-tolerance)).  If neither confirms it and a zero side is shared by several pairs (cross complementarity:
-λ(e, k) is the H of every pair G(e, j) ⊥ H(e, k) and of FESD's boundary pairs), a last solve fixes each shared
-side by one row: the same NLP without the repeated rows, whose rank-deficient Jacobian made Ipopt fail at a
-FESD switch that is a crossing (both sides of its pair 0).  That solve runs only after the others failed, so
-every point they confirm stays as it was.  A polished point is kept when Ipopt solves it to optimality and its
+tolerance)).  A zero side shared by several pairs (cross complementarity: λ(e, k) is the H of every pair
+G(e, j) ⊥ H(e, k) and of FESD's boundary pairs) gets one row in both solves: with a row per pair the NLP holds
+repeated rows, and Ipopt stopped on them before its first iteration ("too few degrees of freedom") on every
+Radau ≥ 2 and FESD problem with pairs — polishing never confirmed a point there before.  Without shared sides
+(implicit Euler, no cross pairs) the rows are those of one per pair.  A polished point is kept when Ipopt
+solves it to optimality and its
 residual is ≤ ``tol``; the certificate then holds the multipliers of the biactive rows
 (:mod:`pyomo_robocop.solve.certificate`).
 """
@@ -39,9 +40,9 @@ def attempt_polish(state: LoopState) -> bool:
     config, record = state.config, state.record
     before = save_point(state.model, state.variables, record.delta.value)
     undecided = undecided_pairs(record, config.biactive_tol, config.tol)
-    attempts = [(frozenset(), False)] + ([(undecided, False)] if undecided else [])
-    if shared_sides(record, config.biactive_tol):
-        attempts.append((frozenset(), True))
+    # a side shared by pairs gets one row: with a row per pair Ipopt stops at once (too few degrees of freedom)
+    once = shared_sides(record, config.biactive_tol)
+    attempts = [(frozenset(), once)] + ([(undecided, once)] if undecided else [])
     for flip, once in attempts:
         t0 = time.perf_counter()
         run, res, multipliers = tightened_solve(state, flip, once)
