@@ -19,9 +19,19 @@
 // Request (native byte order):  u32 magic 'RBCQ', u32 kind (1 solve, 2 quit), u64 length of the options text,
 //   the options text (as an Ipopt options file), u32 flags (1: dual start, 2: zL start, 4: zU start),
 //   f64 x0[n], xl[n], xu[n], gl[m], gu[m], then pi0[m], zl[n], zu[n] as the flags say.
+// A request whose structure is that of the last solve -- the same options among those Ipopt's AlgorithmBuilder
+// reads only when it builds the algorithm (BUILD_OPTIONS), and the same pattern of fixed variables, equality rows
+// and finite bounds -- is solved by ReOptimizeTNLP: the algorithm objects (and MUMPS's instance) of the last solve
+// are kept, everything the TNLP gives (spaces, bounds, scaling, start point) is read again, as OptimizeTNLP
+// reads it, so the solve is the one a fresh process makes (tests/test_persistent.py compares them bit for bit).
+// Any other request, and the first after a solve that ended in an exception or an error outside the algorithm,
+// gets OptimizeTNLP (objects built anew).  With ROBOCOP_SERVER_TRACE naming a file, each request appends
+// "optimize" or "reoptimize" to it.
+//
 // Reply:  u32 magic 'RBCA', i32 application status, i32 solver return (-1: no solution reported),
 //   i32 iterations, f64 objective, u64 length of Ipopt's output, that output, then (when solver return >= 0)
 //   f64 x[n], duals[m], zl[n], zu[n].
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -29,7 +39,9 @@
 #include <cstring>
 #include <sstream>
 #include <string>
+#include <set>
 #include <vector>
+#include <malloc.h>
 #include <unistd.h>
 
 #include "AmplTNLP.hpp"
@@ -56,6 +68,60 @@ bool read_all(int fd, void* buf, size_t size)
       size -= static_cast<size_t>(got);
    }
    return true;
+}
+
+// Options that AlgorithmBuilder::BuildIpoptObjects/BuildBasicAlgorithm (IpAlgBuilder.cpp) and
+// IpoptApplication::Initialize/OptimizeNLP read only when the algorithm is built: which objects exist.  Every
+// other option is read again by the objects' Initialize at each (re)optimisation.  Also with the prefix "resto.".
+const std::set<std::string> BUILD_OPTIONS = {
+   "fixed_mu_oracle", "hessian_approximation", "inexact_algorithm", "limited_memory_aug_solver",
+   "limited_memory_max_history", "limited_memory_update_type", "line_search_method", "linear_solver",
+   "linear_system_scaling", "mehrotra_algorithm", "mu_oracle", "mu_strategy", "nlp_scaling_method",
+   "replace_bounds", "wsmp_iterative"};
+
+// The next token of an options text as Ipopt's OptionsList::readnexttoken reads it (whitespace separated,
+// '#' to the end of the line a comment, "..." a token with spaces); false at the end.
+bool next_token(const std::string& text, size_t& at, std::string& token)
+{
+   token.clear();
+   while (at < text.size() && (std::isspace(static_cast<unsigned char>(text[at])) || text[at] == '#'))
+   {
+      if (text[at] == '#')
+         while (at < text.size() && text[at] != '\n')
+            at++;
+      else
+         at++;
+   }
+   if (at >= text.size())
+      return false;
+   bool quoted = text[at] == '"';
+   if (quoted)
+      at++;
+   while (at < text.size() && (quoted || !std::isspace(static_cast<unsigned char>(text[at]))))
+   {
+      if (quoted && text[at] == '"')
+      {
+         at++;
+         break;
+      }
+      token += static_cast<char>(std::tolower(static_cast<unsigned char>(text[at])));
+      at++;
+   }
+   return true;
+}
+
+// The build-time options an options text sets, as "name value;" in the text's order.
+std::string build_options(const std::string& text)
+{
+   std::string key, name, value;
+   size_t at = 0;
+   while (next_token(text, at, name) && next_token(text, at, value))
+   {
+      std::string base = name.compare(0, 6, "resto.") == 0 ? name.substr(6) : name;
+      if (BUILD_OPTIONS.count(base))
+         key += name + " " + value + ";";
+   }
+   return key;
 }
 
 bool write_all(int fd, const void* buf, size_t size)
@@ -188,6 +254,53 @@ bool read_values(ServerTNLP& tnlp, uint32_t flags)
    return true;
 }
 
+// Per variable and then per row, which bounds are finite (as TNLPAdapter tells them, with the options'
+// nlp_lower_bound_inf and nlp_upper_bound_inf) and whether they are equal: what decides the dimensions of
+// Ipopt's spaces (TNLPAdapter::GetSpaces), with the fixed variables removed as parameters.
+std::vector<char> bound_pattern(ServerTNLP& tnlp, OptionsList& options)
+{
+   ASL_pfgh* asl = tnlp.AmplSolverObject();
+   const int n = n_var, m = n_con;
+   double lower_inf = -1e19, upper_inf = 1e19;
+   options.GetNumericValue("nlp_lower_bound_inf", lower_inf, "");
+   options.GetNumericValue("nlp_upper_bound_inf", upper_inf, "");
+   std::vector<char> pattern(static_cast<size_t>(n + m));
+   for (int i = 0; i < n + m; i++)
+   {
+      double lo = i < n ? LUv[2 * i] : LUrhs[2 * (i - n)], up = i < n ? LUv[2 * i + 1] : LUrhs[2 * (i - n) + 1];
+      pattern[i] = static_cast<char>((lo > lower_inf) | (up < upper_inf) << 1 | (lo == up) << 2);
+   }
+   return pattern;
+}
+
+// What decides whether a request may keep the last solve's algorithm objects (the file's header comment).
+struct Structure
+{
+   std::string options;      // build_options of the options text
+   std::vector<char> bounds;  // bound_pattern
+   bool operator==(const Structure& other) const
+   {
+      return options == other.options && bounds == other.bounds;
+   }
+};
+
+// Whether a solve that ended so leaves objects another solve may start from: the algorithm's own ends (also its
+// failures: those are steps that failed, not objects left half made).  Not after an exception, an invalid option
+// or problem, a NaN at the start, no memory.
+bool objects_reusable(ApplicationReturnStatus status)
+{
+   switch (status)
+   {
+      case Solve_Succeeded: case Solved_To_Acceptable_Level: case Infeasible_Problem_Detected:
+      case Search_Direction_Becomes_Too_Small: case Diverging_Iterates: case User_Requested_Stop:
+      case Feasible_Point_Found: case Maximum_Iterations_Exceeded: case Restoration_Failed:
+      case Maximum_CpuTime_Exceeded:
+         return true;
+      default:
+         return false;
+   }
+}
+
 bool reply(int fd, ServerTNLP& tnlp, int app_status, int iterations, const std::string& log)
 {
    uint32_t magic = REPLY_MAGIC;
@@ -217,6 +330,11 @@ int main(int argc, char** argv)
       return 2;
    }
    const int out = std::atoi(argv[2]);
+   // Keep the memory a solve frees for the next one: without this glibc gives the top of the heap back after
+   // each solve (and MUMPS's larger work arrays are fresh mappings), and the next solve takes it again page by
+   // page (brk, page faults: ~5 % of a small re-solve).  32 MB is the largest threshold glibc takes.
+   mallopt(M_MMAP_THRESHOLD, 32 << 20);
+   mallopt(M_TRIM_THRESHOLD, 256 << 20);
    SmartPtr<IpoptApplication> app = IpoptApplicationFactory();
    app->RethrowNonIpoptException(false);
    if (app->Initialize("") != Solve_Succeeded)
@@ -233,6 +351,10 @@ int main(int argc, char** argv)
    char** argp = args;
    SmartPtr<ServerTNLP> tnlp = new ServerTNLP(ConstPtr(app->Jnlst()), app->Options(), argp, suffixes);
    SmartPtr<TNLP> base = GetRawPtr(tnlp);
+   const char* trace_path = getenv("ROBOCOP_SERVER_TRACE");  // (ASL's getenv: asl.h defines it so)
+   std::FILE* trace = trace_path && *trace_path ? std::fopen(trace_path, "a") : NULL;
+   Structure last;
+   bool reusable = false;  // whether the objects of the last solve may be kept (and `last` is their structure)
    std::fflush(stdout);
    for (;;)
    {
@@ -259,11 +381,23 @@ int main(int argc, char** argv)
       int iterations = -1;
       if (status == Solve_Succeeded)
       {
-         status = app->OptimizeTNLP(base);
+         Structure now = {build_options(text), bound_pattern(*tnlp, *app->Options())};
+         bool again = reusable && now == last;
+         if (trace)
+         {
+            std::fputs(again ? "reoptimize\n" : "optimize\n", trace);
+            std::fflush(trace);
+         }
+         status = again ? app->ReOptimizeTNLP(base) : app->OptimizeTNLP(base);
+         reusable = objects_reusable(status);
+         last.options.swap(now.options);
+         last.bounds.swap(now.bounds);
          SmartPtr<SolveStatistics> stats = app->Statistics();
          if (IsValid(stats))
             iterations = stats->IterationCount();
       }
+      else
+         reusable = false;
       if (!reply(out, *tnlp, static_cast<int>(status), iterations, log.str()))
          return 5;
    }

@@ -1,0 +1,108 @@
+"""The persistent driver keeps Ipopt's algorithm objects between requests of the same structure.
+
+``robocop-ipopt-server`` re-optimises (Ipopt's ``ReOptimizeTNLP``: the objects of the last solve kept, the TNLP's
+spaces, bounds, scaling and start read again) when a request's build-time options and pattern of fixed variables,
+equality rows and finite bounds are those of the solve before, and builds everything anew (``OptimizeTNLP``)
+otherwise.  Either way each solve must be the one a fresh ipopt process makes: here a sequence of requests that
+changes the structure back and forth (a variable fixed by its bounds and freed again, ``mu_strategy``, a
+limited-memory Hessian whose history must not carry over) is compared, step by step and bit for bit, with the
+file route, and the driver's trace (``ROBOCOP_SERVER_TRACE``) says which steps were re-optimised.
+"""
+
+from __future__ import annotations
+
+import pyomo.environ as pe
+import pytest
+from test_nl_cache import loaded  # tests/ is on sys.path (pytest's rootdir-relative import)
+from test_persistent import _relaxed, server  # noqa: F401  (the fixture)
+
+from pyomo_robocop.solve.ipopt import run_ipopt
+from pyomo_robocop.solve.nl_cache import NlCache
+from pyomo_robocop.solve.warm_start import carry_multipliers
+from pyomo_robocop.transform.complementarity import get_relaxation
+
+BASE = {"tol": 1e-8}
+WARM = {**BASE, "warm_start_init_point": "yes", "mu_init": 1e-4}
+
+
+def _fix_x1(m: pe.ConcreteModel) -> None:
+    m.x[1].setlb(0.7)
+    m.x[1].setub(0.7)
+
+
+def _free_x1(m: pe.ConcreteModel) -> None:
+    m.x[1].setlb(None)
+    m.x[1].setub(None)
+
+
+# (δ, what else changes in the model, options, what the driver does)
+STEPS = [
+    (1.0, None, BASE, "optimize"),
+    (1e-2, None, WARM, "reoptimize"),  # values and run-time options only
+    (1e-2, _fix_x1, WARM, "optimize"),  # x[1] fixed by its bounds: removed from Ipopt's problem
+    (1e-4, None, WARM, "reoptimize"),
+    (1e-4, _free_x1, WARM, "optimize"),  # and back in
+    (1e-3, None, {**BASE, "mu_strategy": "adaptive"}, "optimize"),
+    (1e-5, None, {**WARM, "mu_strategy": "adaptive"}, "reoptimize"),
+    (1e-5, None, {**BASE, "hessian_approximation": "limited-memory"}, "optimize"),
+    (1e-6, None, {**BASE, "hessian_approximation": "limited-memory"}, "reoptimize"),  # no history carried
+    (1e-6, None, {**BASE, "max_iter": 3}, "optimize"),
+    (1e-7, None, WARM, "reoptimize"),  # after a solve that stopped at its iteration limit
+]
+
+
+def test_each_request_is_the_solve_of_a_fresh_process(server, ipopt, tmp_path):  # noqa: F811
+    trace = tmp_path / "trace"
+    a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
+    cache = NlCache(a, ipopt, get_relaxation(a))
+    for k, (delta, change, options, _) in enumerate(STEPS):
+        for m in (a, b):
+            get_relaxation(m).delta.set_value(delta)
+            if change is not None:
+                change(m)
+            carry_multipliers(m)
+        live = cache.solve(options, env={"ROBOCOP_SERVER_TRACE": str(trace)})
+        files = run_ipopt(b, options, ipopt)
+        assert live.nl_write == ("full" if k == 0 else "live"), cache.last_reason
+        assert loaded(live, a) == loaded(files, b), f"step {k}"
+        assert live.status == ("max_iterations" if options.get("max_iter") == 3 else "optimal"), f"step {k}"
+    assert trace.read_text().split() == [what for *_, what in STEPS]
+    assert cache._server.starts == 1
+    cache.close()
+
+
+def test_an_invalid_option_between_solves_leaves_the_next_one_fresh(server, ipopt, tmp_path):  # noqa: F811
+    """A request Ipopt refuses while it initialises the kept objects (mumps_pivtolmax below mumps_pivtol: the
+    MUMPS interface throws) solves nothing; the next request builds anew and is the fresh process's solve."""
+    trace = tmp_path / "trace"
+    a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
+    cache = NlCache(a, ipopt, get_relaxation(a))
+    env = {"ROBOCOP_SERVER_TRACE": str(trace)}
+    cache.solve(BASE, env=env)
+    run_ipopt(b, BASE, ipopt)
+    refused = {**BASE, "mumps_pivtol": 0.1, "mumps_pivtolmax": 0.01}
+    bad = cache.solve(refused, env=env)
+    assert bad.nl_write == "live" and "mumps_pivtolmax" in bad.log
+    assert bad.status == run_ipopt(b, refused, ipopt).status != "optimal"
+    for m in (a, b):
+        get_relaxation(m).delta.set_value(1e-3)
+        carry_multipliers(m)
+    live, files = cache.solve(WARM, env=env), run_ipopt(b, WARM, ipopt)
+    assert loaded(live, a) == loaded(files, b)
+    assert trace.read_text().split() == ["optimize", "reoptimize", "optimize"]
+    cache.close()
+
+
+@pytest.mark.parametrize("text", ["mu_strategy adaptive", "nlp_scaling_method none"])
+def test_the_driver_tells_build_time_options_apart(server, ipopt, tmp_path, text):  # noqa: F811
+    """Only options the algorithm's builder reads make a request build anew (a new tolerance does not); the
+    same build-time options twice re-optimise."""
+    trace = tmp_path / "trace"
+    a = _relaxed("qpec2_large")
+    cache = NlCache(a, ipopt, get_relaxation(a))
+    env = {"ROBOCOP_SERVER_TRACE": str(trace)}
+    key, value = text.split()
+    for options in (BASE, {**BASE, "tol": 1e-7}, {**BASE, key: value}, {**BASE, key: value, "tol": 1e-9}):
+        assert cache.solve(options, env=env).status == "optimal"
+    assert trace.read_text().split() == ["optimize", "reoptimize", "optimize", "reoptimize"]
+    cache.close()
