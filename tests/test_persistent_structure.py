@@ -25,6 +25,11 @@ BASE = {"tol": 1e-8}
 WARM = {**BASE, "warm_start_init_point": "yes", "mu_init": 1e-4}
 
 
+def _trace(path) -> list[str]:
+    """What the driver did per request ("optimize" or "reoptimize"; the line goes on with CPU seconds)."""
+    return [line.split()[0] for line in path.read_text().splitlines()]
+
+
 def _fix_x1(m: pe.ConcreteModel) -> None:
     m.x[1].setlb(0.7)
     m.x[1].setub(0.7)
@@ -66,7 +71,7 @@ def test_each_request_is_the_solve_of_a_fresh_process(server, ipopt, tmp_path): 
         assert live.nl_write == ("full" if k == 0 else "live"), cache.last_reason
         assert loaded(live, a) == loaded(files, b), f"step {k}"
         assert live.status == ("max_iterations" if options.get("max_iter") == 3 else "optimal"), f"step {k}"
-    assert trace.read_text().split() == [what for *_, what in STEPS]
+    assert _trace(trace) == [what for *_, what in STEPS]
     assert cache._server.starts == 1
     cache.close()
 
@@ -89,7 +94,7 @@ def test_an_invalid_option_between_solves_leaves_the_next_one_fresh(server, ipop
         carry_multipliers(m)
     live, files = cache.solve(WARM, env=env), run_ipopt(b, WARM, ipopt)
     assert loaded(live, a) == loaded(files, b)
-    assert trace.read_text().split() == ["optimize", "reoptimize", "optimize"]
+    assert _trace(trace) == ["optimize", "reoptimize", "optimize"]
     cache.close()
 
 
@@ -104,5 +109,5 @@ def test_the_driver_tells_build_time_options_apart(server, ipopt, tmp_path, text
     key, value = text.split()
     for options in (BASE, {**BASE, "tol": 1e-7}, {**BASE, key: value}, {**BASE, key: value, "tol": 1e-9}):
         assert cache.solve(options, env=env).status == "optimal"
-    assert trace.read_text().split() == ["optimize", "reoptimize", "optimize", "reoptimize"]
+    assert _trace(trace) == ["optimize", "reoptimize", "optimize", "reoptimize"]
     cache.close()

@@ -25,8 +25,9 @@
 // are kept, everything the TNLP gives (spaces, bounds, scaling, start point) is read again, as OptimizeTNLP
 // reads it, so the solve is the one a fresh process makes (tests/test_persistent.py compares them bit for bit).
 // Any other request, and the first after a solve that ended in an exception or an error outside the algorithm,
-// gets OptimizeTNLP (objects built anew).  With ROBOCOP_SERVER_TRACE naming a file, each request appends
-// "optimize" or "reoptimize" to it.
+// gets OptimizeTNLP (objects built anew).  With ROBOCOP_SERVER_TRACE naming a file, each request appends a line
+// to it: "optimize" or "reoptimize", the CPU seconds of the whole request (from its header to the reply) and of
+// the (Re)OptimizeTNLP call in it.
 //
 // Reply:  u32 magic 'RBCA', i32 application status, i32 solver return (-1: no solution reported),
 //   i32 iterations, f64 objective, u64 length of Ipopt's output, that output, then (when solver return >= 0)
@@ -37,6 +38,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <sstream>
 #include <string>
 #include <set>
@@ -301,6 +303,57 @@ bool objects_reusable(ApplicationReturnStatus status)
    }
 }
 
+// The process's CPU seconds (user and system), for the trace.
+double cpu_seconds()
+{
+   timespec t;
+   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// What one request leaves for the next: the structure of the last solve and whether its objects may be kept;
+// with a trace, where this request's CPU time went.
+struct Session
+{
+   Structure last;
+   bool reusable = false;
+   bool reoptimised = false;
+   std::FILE* trace = NULL;  // ROBOCOP_SERVER_TRACE: per request "optimize|reoptimize CPU_REQUEST CPU_SOLVE"
+   double began = 0.0, in_solve = 0.0;
+};
+
+// Solve one request whose values are in place: the options text read, then ReOptimizeTNLP when the structure is
+// the last solve's and its objects may be kept, OptimizeTNLP otherwise.
+ApplicationReturnStatus solve(IpoptApplication& app, ServerTNLP& tnlp, const std::string& text, Session& session,
+                              int& iterations)
+{
+   tnlp.solved = false;
+   tnlp.objective = NAN;
+   app.Options()->clear();
+   std::istringstream options(text);
+   ApplicationReturnStatus status = app.Initialize(options);
+   session.reoptimised = false;
+   if (status != Solve_Succeeded)
+   {
+      session.reusable = false;
+      return status;
+   }
+   Structure now = {build_options(text), bound_pattern(tnlp, *app.Options())};
+   session.reoptimised = session.reusable && now == session.last;
+   double start = session.trace ? cpu_seconds() : 0.0;
+   SmartPtr<TNLP> base = &tnlp;
+   status = session.reoptimised ? app.ReOptimizeTNLP(base) : app.OptimizeTNLP(base);
+   if (session.trace)
+      session.in_solve = cpu_seconds() - start;
+   session.reusable = objects_reusable(status);
+   session.last.options.swap(now.options);
+   session.last.bounds.swap(now.bounds);
+   SmartPtr<SolveStatistics> stats = app.Statistics();
+   if (IsValid(stats))
+      iterations = stats->IterationCount();
+   return status;
+}
+
 bool reply(int fd, ServerTNLP& tnlp, int app_status, int iterations, const std::string& log)
 {
    uint32_t magic = REPLY_MAGIC;
@@ -350,11 +403,9 @@ int main(int argc, char** argv)
    char* args[] = {argv[0], argv[1], const_cast<char*>("-AMPL"), NULL};
    char** argp = args;
    SmartPtr<ServerTNLP> tnlp = new ServerTNLP(ConstPtr(app->Jnlst()), app->Options(), argp, suffixes);
-   SmartPtr<TNLP> base = GetRawPtr(tnlp);
+   Session session;
    const char* trace_path = getenv("ROBOCOP_SERVER_TRACE");  // (ASL's getenv: asl.h defines it so)
-   std::FILE* trace = trace_path && *trace_path ? std::fopen(trace_path, "a") : NULL;
-   Structure last;
-   bool reusable = false;  // whether the objects of the last solve may be kept (and `last` is their structure)
+   session.trace = trace_path && *trace_path ? std::fopen(trace_path, "a") : NULL;
    std::fflush(stdout);
    for (;;)
    {
@@ -368,37 +419,22 @@ int main(int argc, char** argv)
          return 0;
       if (!read_all(0, &length, sizeof length))
          return 4;
+      if (session.trace)
+         session.began = cpu_seconds();
       std::string text(static_cast<size_t>(length), '\0');
       uint32_t flags;
       if (!read_all(0, &text[0], text.size()) || !read_all(0, &flags, sizeof flags) || !read_values(*tnlp, flags))
          return 4;
-      tnlp->solved = false;
-      tnlp->objective = NAN;
-      app->Options()->clear();
-      std::istringstream options(text);
       log.str("");
-      ApplicationReturnStatus status = app->Initialize(options);
       int iterations = -1;
-      if (status == Solve_Succeeded)
-      {
-         Structure now = {build_options(text), bound_pattern(*tnlp, *app->Options())};
-         bool again = reusable && now == last;
-         if (trace)
-         {
-            std::fputs(again ? "reoptimize\n" : "optimize\n", trace);
-            std::fflush(trace);
-         }
-         status = again ? app->ReOptimizeTNLP(base) : app->OptimizeTNLP(base);
-         reusable = objects_reusable(status);
-         last.options.swap(now.options);
-         last.bounds.swap(now.bounds);
-         SmartPtr<SolveStatistics> stats = app->Statistics();
-         if (IsValid(stats))
-            iterations = stats->IterationCount();
-      }
-      else
-         reusable = false;
+      ApplicationReturnStatus status = solve(*app, *tnlp, text, session, iterations);
       if (!reply(out, *tnlp, static_cast<int>(status), iterations, log.str()))
          return 5;
+      if (session.trace)
+      {
+         fprintf(session.trace, "%s %.6f %.6f\n", session.reoptimised ? "reoptimize" : "optimize",
+                      cpu_seconds() - session.began, session.in_solve);
+         std::fflush(session.trace);
+      }
    }
 }
