@@ -19,7 +19,9 @@
 #      ROBOCOP_IPOPT_RECIPE=driver: build Ipopt 3.11.9 whole from Debian's
 #      coinor-ipopt source (bookworm), static, against a sequential MUMPS
 #      built from Debian's mumps source (trixie, 5.7.x), and link the AMPL
-#      driver statically against both.  Sequential MUMPS: a solver process
+#      driver statically against both.  Ipopt's source gets
+#      scripts/ipopt_driver/ipopt-3.11.9-timers.patch (its detailed timers
+#      only when printed), MUMPS -DNO_SAVE_RESTORE (issue 18).  Sequential MUMPS: a solver process
 #      starts in a few ms (a trajectory optimisation may start it many
 #      times).  MUMPS 5.7 rather than bookworm's 5.5.1: on the same .nl files
 #      Ipopt's own CPU time is 2.2-4.4x lower (5.5.1 factorises these banded
@@ -68,6 +70,7 @@ WORK=$REPO_ROOT/.local/ipopt
 SRC=$WORK/src/coinor-ipopt   # unpacked Debian source of coinor-ipopt 3.11.9
 AMPL_DRIVER_SRC=$SRC/Ipopt/src/Apps/AmplSolver
 DRIVER_PATCH_DIR=$REPO_ROOT/scripts/ipopt_driver  # our TNLP subclass and AMPL function library
+IPOPT_PATCH=$DRIVER_PATCH_DIR/ipopt-3.11.9-timers.patch  # recipe 2 applies it to Ipopt's source
 FUNCLIB=$VENV_BIN/robocop_asl.so                  # installed beside the executable
 SERVER=robocop-ipopt-server                        # the persistent driver, installed beside it too
 BUILD=$WORK/build
@@ -78,6 +81,12 @@ FULL=$WORK/full              # recipe 2: MUMPS and Ipopt build trees
 # What $BUILD/ipopt was made by ("full": recipe 2, "driver": recipe 3), and
 # the mark that recipe 2 failed on this machine (then recipe 3 is kept).
 RECIPE_STAMP=$BUILD/recipe
+# A digest of the sources this script compiles besides Debian's (our driver files, function library and
+# Ipopt patch): part of the cache key, and kept beside every driver it builds and installs, so that an
+# edit of them rebuilds (the build of an older checkout is not reused, an installed one not kept).
+patch_digest=$(cat "$DRIVER_PATCH_DIR"/robocop_tnlp.hpp "$DRIVER_PATCH_DIR"/robocop_delta.c \
+    "$DRIVER_PATCH_DIR"/robocop_server.cpp "$IPOPT_PATCH" | sha256sum | cut -c1-12)
+DIGEST_STAMP=robocop-driver-digest  # in $BUILD and beside the installed executable
 FULL_FAILED=$WORK/full-recipe-failed
 RECIPE=${ROBOCOP_IPOPT_RECIPE:-full}
 [[ $RECIPE == full || $RECIPE == driver ]] ||
@@ -241,6 +250,7 @@ EOF
     ipopt_version "$BUILD/ipopt.new" >/dev/null
     mv "$BUILD/$SERVER.new" "$BUILD/$SERVER"
     mv "$BUILD/ipopt.new" "$BUILD/ipopt"
+    echo "$patch_digest" >"$BUILD/$DIGEST_STAMP"
 }
 
 # Download trixie's mumps source and unpack its upstream tarball into
@@ -273,6 +283,10 @@ fetch_mumps_source() {
 # MUMPS's automatic choice, AMF, on wide element blocks: for those the
 # package passes mumps_pivot_order 0 (AMD) (pyomo_robocop/solve/trajectory.py;
 # benchmarks/factorisation.py, comparisons/results/factorisation.md).
+# -DNO_SAVE_RESTORE (MUMPS's INSTALL): without the save/restore feature
+# (JOB=7/8, which Ipopt never calls), MUMPS does not walk its whole
+# structure after every call to size a saved copy -- ~6 % of a small
+# re-solve, as every back-solve is a call (issue 18).
 build_mumps() {
     MUMPS_DIR=$(find "$MUMPS_SRC" -mindepth 1 -maxdepth 1 -type d -name 'MUMPS_*' | head -1)
     [[ -n $MUMPS_DIR ]] || return 1
@@ -307,9 +321,9 @@ INCSEQ = -I$(topdir)/libseq
 LIBSEQ = $(LAPACK) -L$(topdir)/libseq -lmpiseq$(PLAT)
 LIBOTHERS = -lpthread
 CDEFS = -DAdd_
-OPTF = -O2 -fPIC -fallow-argument-mismatch
+OPTF = -O2 -fPIC -fallow-argument-mismatch -DNO_SAVE_RESTORE
 OPTL = -O2
-OPTC = -O2 -fPIC
+OPTC = -O2 -fPIC -DNO_SAVE_RESTORE
 INCS = $(INCSEQ)
 LIBS = $(LIBSEQ)
 LIBSEQNEEDED = libseqneeded
@@ -319,14 +333,30 @@ EOF
     make -C "$MUMPS_DIR/src" -j"$(nproc)" d >>"$FULL/mumps-build.log" 2>&1
 }
 
+# Apply $IPOPT_PATCH to the unpacked source $SRC once (the source is kept
+# for later builds).  The patch makes Ipopt's detailed timers, each of
+# whose starts and ends costs two getrusage system calls (many per
+# iteration), run only with print_timing_statistics yes, as 3.14 does with
+# timing_statistics; the overall and function-evaluation clocks that the
+# "Total CPU secs" lines print stay on.  Recipe 3 links Debian's libipopt
+# and its installed headers, which take precedence: it stays unpatched.
+patch_ipopt_source() {
+    if patch -d "$SRC" -p1 -R --dry-run -s -f <"$IPOPT_PATCH" >/dev/null 2>&1; then
+        return 0  # applied before
+    fi
+    log "patching Ipopt's source ($(basename "$IPOPT_PATCH"))"
+    patch -d "$SRC" -p1 -s -f --no-backup-if-mismatch <"$IPOPT_PATCH"
+}
+
 # Recipe 2: MUMPS from trixie's source, Ipopt 3.11.9 (library and AMPL
 # driver) from bookworm's coinor-ipopt source, all static except the
 # system's BLAS/LAPACK, gfortran and ASL runtime libraries.
 build_full() {
     local ipopt_build=$FULL/ipopt-build
-    apt_install g++ gfortran make dpkg-dev libamplsolver-dev libblas3 liblapack3
+    apt_install g++ gfortran make dpkg-dev patch libamplsolver-dev libblas3 liblapack3
     setup_private_apt deb-src deb-src:trixie
     if [[ ! -f $AMPL_DRIVER_SRC/ampl_ipopt.cpp ]]; then fetch_source; fi
+    patch_ipopt_source
     rm -rf "$FULL"
     mkdir -p "$ipopt_build"
     fetch_mumps_source
@@ -357,6 +387,7 @@ install_driver() {
     install -m 755 "$BUILD/ipopt" "$TARGET"
     install -m 755 "$BUILD/$SERVER" "$VENV_BIN/$SERVER"
     install -m 644 "$BUILD/robocop_asl.so" "$FUNCLIB"
+    cp "$BUILD/$DIGEST_STAMP" "$VENV_BIN/$DIGEST_STAMP"
 }
 
 # Copy recipe 2's executable from the cache into $BUILD if it runs here
@@ -369,6 +400,7 @@ reuse_cached() {
     cp "$CACHED" "$BUILD/ipopt"
     cp "${CACHED%/*}/$SERVER" "$BUILD/$SERVER"
     cp "${CACHED%/*}/robocop_asl.so" "$BUILD/robocop_asl.so"
+    echo "$patch_digest" >"$BUILD/$DIGEST_STAMP"  # the cache's key holds it
     echo full >"$RECIPE_STAMP"
 }
 
@@ -472,6 +504,8 @@ if [[ -x $TARGET ]] && version=$(ipopt_version "$TARGET"); then
         # one of our builds from before the barrier-parameter callback or the persistent driver
         # (a symlink is a system ipopt)
         log "$TARGET ($version) has no $(basename "$FUNCLIB") or $SERVER beside it; rebuilding"
+    elif [[ ! -L $TARGET && $(cat "$VENV_BIN/$DIGEST_STAMP" 2>/dev/null) != "$patch_digest" ]]; then
+        log "$TARGET ($version) was built from other driver sources than scripts/ipopt_driver/; rebuilding"
     else
         log "$TARGET already works: $version"
         exit 0
@@ -494,12 +528,10 @@ case $codename in
         [[ $RECIPE != full || -f $FULL_FAILED ]] || want_full=1
         ;;
 esac
-# (the key also holds a digest of our driver patch and function library, so editing them rebuilds)
-patch_digest=$(cat "$DRIVER_PATCH_DIR"/robocop_tnlp.hpp "$DRIVER_PATCH_DIR"/robocop_delta.c \
-    "$DRIVER_PATCH_DIR"/robocop_server.cpp | sha256sum | cut -c1-12)
-CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r2-$patch_digest/ipopt
+CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r3-$patch_digest/ipopt
 # a driver without a stamp predates recipe 2
 if [[ -x $BUILD/ipopt && -f $BUILD/robocop_asl.so && -x $BUILD/$SERVER ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
+    [[ $(cat "$BUILD/$DIGEST_STAMP" 2>/dev/null) == "$patch_digest" ]] &&
     [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "${want_full:+full}${want_full:-driver}" ]]; then
     # Built earlier (for another venv) and still runs on this system.
     log "reusing the driver built earlier in $BUILD ($(cat "$RECIPE_STAMP" 2>/dev/null || echo 'recipe unknown'))"
