@@ -532,7 +532,7 @@ CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r3-$patch_digest/ipopt
 # a driver without a stamp predates recipe 2
 if [[ -x $BUILD/ipopt && -f $BUILD/robocop_asl.so && -x $BUILD/$SERVER ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
     [[ $(cat "$BUILD/$DIGEST_STAMP" 2>/dev/null) == "$patch_digest" ]] &&
-    [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "${want_full:+full}${want_full:-driver}" ]]; then
+    [[ $(cat "$RECIPE_STAMP" 2>/dev/null || echo driver) == "$([[ -n $want_full ]] && echo full || echo driver)" ]]; then
     # Built earlier (for another venv) and still runs on this system.
     log "reusing the driver built earlier in $BUILD ($(cat "$RECIPE_STAMP" 2>/dev/null || echo 'recipe unknown'))"
     install_driver
