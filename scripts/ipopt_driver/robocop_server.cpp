@@ -26,8 +26,8 @@
 // reads it, so the solve is the one a fresh process makes (tests/test_persistent.py compares them bit for bit).
 // Any other request, and the first after a solve that ended in an exception or an error outside the algorithm,
 // gets OptimizeTNLP (objects built anew).  With ROBOCOP_SERVER_TRACE naming a file, each request appends a line
-// to it: "optimize" or "reoptimize", the CPU seconds of the whole request (from its header to the reply) and of
-// the (Re)OptimizeTNLP call in it.
+// to it before the reply: "optimize" or "reoptimize", the CPU seconds of the request (from its header to the
+// reply) and of the (Re)OptimizeTNLP call in it.
 //
 // Reply:  u32 magic 'RBCA', i32 application status, i32 solver return (-1: no solution reported),
 //   i32 iterations, f64 objective, u64 length of Ipopt's output, that output, then (when solver return >= 0)
@@ -428,13 +428,13 @@ int main(int argc, char** argv)
       log.str("");
       int iterations = -1;
       ApplicationReturnStatus status = solve(*app, *tnlp, text, session, iterations);
-      if (!reply(out, *tnlp, static_cast<int>(status), iterations, log.str()))
-         return 5;
-      if (session.trace)
+      if (session.trace)  // before the reply: whoever reads the reply finds the line
       {
          fprintf(session.trace, "%s %.6f %.6f\n", session.reoptimised ? "reoptimize" : "optimize",
-                      cpu_seconds() - session.began, session.in_solve);
+                 cpu_seconds() - session.began, session.in_solve);
          std::fflush(session.trace);
       }
+      if (!reply(out, *tnlp, static_cast<int>(status), iterations, log.str()))
+         return 5;
    }
 }
