@@ -17,6 +17,9 @@ Two cases, each interleaved in one process (the order of the ways rotates per re
   Ipopt run).  Per loop: wall time, Ipopt processes started, and for the relaxed steps after the first the
   overhead ``seconds - ipopt_seconds`` (everything but Ipopt's own time).
 
+``--baseline PATH``: another ipopt build (its ``robocop-ipopt-server`` beside it, e.g. an older checkout's
+``.venv/bin/ipopt``) re-solves live as the way ``baseline`` in the same interleaving, for an A/B of two drivers.
+
 Writes ``persistent_driver.md`` and ``persistent_driver.csv`` (every repeat) to ``--out``.
 """
 
@@ -31,6 +34,8 @@ import numpy as np
 import pandas as pd
 from common import RESULTS, comparisons_harness, example, md_table
 
+from pyomo_robocop.solve.executable import find_ipopt
+from pyomo_robocop.solve.resolver import Resolver
 from pyomo_robocop.solve.warm_start import WARM_RESOLVE
 from pyomo_robocop.testing.ocps import pendulum_ocp
 
@@ -75,21 +80,25 @@ def _ours_row(way: str, seconds: float, res) -> dict:
     }
 
 
-def resolve_case(repeats: int) -> pd.DataFrame:
+def resolve_case(repeats: int, baseline: str | None = None) -> pd.DataFrame:
     rng = np.random.default_rng(18)
     solvers = {
         "files": _pendulum().solver(options=OPTIONS, persistent=False),
         "live": _pendulum().solver(options=OPTIONS),
     }
+    if baseline:
+        exe = find_ipopt()
+        exe = type(exe)(baseline, "--baseline", exe.version, exe.banner)
+        solvers["baseline"] = Resolver(_pendulum().transcribe("radau", 1), OPTIONS, executable=exe)
     for solver in solvers.values():
         solver.solve()  # the first solve writes the .nl (and starts the server): not timed
     cold, warm = _casadi()
     lbw, ubw = cold.lbw.copy(), cold.ubw.copy()
     sol = cold.solver(x0=cold.w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0)
     rows = []
-    ways = ["files", "live", "casadi"]
+    ways = [*solvers, "casadi"]
     for k, theta0 in enumerate(rng.uniform(-0.5, 0.5, repeats)):
-        for way in ways[k % 3 :] + ways[: k % 3]:
+        for way in ways[k % len(ways) :] + ways[: k % len(ways)]:
             start = time.perf_counter()
             if way == "casadi":
                 lbw[0] = ubw[0] = theta0
@@ -114,7 +123,7 @@ def resolve_case(repeats: int) -> pd.DataFrame:
         solver.close()
     df = pd.DataFrame(rows)
     objectives = df.pivot(index="repeat", columns="way", values="objective")
-    gap = objectives[["files", "live"]].sub(objectives["casadi"], axis=0).abs()
+    gap = objectives[list(solvers)].sub(objectives["casadi"], axis=0).abs()
     worst = gap.div(objectives["casadi"].abs(), axis=0).max()
     if not (worst <= 1e-7).all():
         raise SystemExit(f"objectives disagree with CasADi's: {worst.to_dict()}")
@@ -152,7 +161,7 @@ def delta_loop_case(loops: int) -> pd.DataFrame:
 
 def _summaries(resolve: pd.DataFrame, loop: pd.DataFrame) -> str:
     med = resolve.groupby("way")[["seconds", "prepare", "process", "ipopt", "rest", "iterations"]].median()
-    med = med.reindex(["files", "live", "casadi"])
+    med = med.reindex([w for w in ("files", "live", "baseline", "casadi") if w in med.index])
     table = (1e3 * med.drop(columns="iterations")).round(2)
     table["iterations"] = med["iterations"]
     table["/ casadi"] = (med["seconds"] / med.loc["casadi", "seconds"]).round(2)
@@ -173,13 +182,16 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--loops", type=int, default=3)
     parser.add_argument("--out", default=str(RESULTS))
+    parser.add_argument("--baseline", help="another ipopt (server beside it) re-solving live as 'baseline'")
     args = parser.parse_args()
-    resolve = resolve_case(args.repeats)
+    resolve = resolve_case(args.repeats, args.baseline)
     loop = delta_loop_case(args.loops)
     head = (
         f"# Persistent driver (benchmarks/persistent_driver.py)\n\n{platform.node()}: {os.cpu_count()} CPUs, "
         f"load average at the end {os.getloadavg()[0]:.2f}; every way interleaved in one process.\n\n"
     )
+    if args.baseline:
+        head += f"`live`: {find_ipopt().path}'s driver; `baseline`: {args.baseline}'s.\n\n"
     text = head + _summaries(resolve, loop)
     print(text)
     os.makedirs(args.out, exist_ok=True)
