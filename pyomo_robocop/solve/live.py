@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from itertools import repeat
-from operator import itemgetter
+from operator import is_, itemgetter
 from typing import Any
 
 import numpy as np
@@ -174,27 +174,27 @@ class LiveStarts:
     whose keys and values are still those is sent from the reply's arrays without placing its entries again."""
 
     def __init__(self, variables: list, rows: list):
-        self.var_ids = np.fromiter(map(id, variables), np.int64, len(variables))
-        self.row_ids = list(map(id, rows))
-        self.var_at = dict(zip(self.var_ids.tolist(), range(len(variables))))
-        self.row_at = dict(zip(self.row_ids, range(len(rows))))
+        self.var_at = dict(zip(map(id, variables), range(len(variables))))
+        self.row_at = dict(zip(map(id, rows), range(len(rows))))
         self.n, self.m = len(variables), len(rows)
-        self.loaded: dict[str, tuple[list, list, np.ndarray]] = {}
+        self.loaded: dict[str, tuple[list, np.ndarray]] = {}
 
     def remember(self, model: pe.Block, reply: ServerReply) -> None:
-        """Keep what :func:`load_point` loaded from ``reply``: the keys' ids and the values it put into each
-        import suffix (every row's dual; the nonzero bound multipliers, in the file's order), and the array
-        they came from."""
+        """Keep what :func:`load_point` loaded from ``reply``: the entries it put into each import suffix (every
+        row's dual; the nonzero bound multipliers), the very ``(key, value)`` objects the suffix holds, and the
+        array they came from.  A suffix still holding those objects holds those numbers (an entry set again is
+        a new object: it is then placed anew)."""
         suffixes = dict(active_import_suffix_generator(model))
         self.loaded = {}
-        if "dual" in suffixes and reply.duals is not None:
-            self.loaded["dual"] = (self.row_ids, reply.duals.tolist(), reply.duals)
-        pairs = (("ipopt_zL_out", "ipopt_zL_in", reply.zl), ("ipopt_zU_out", "ipopt_zU_in", reply.zu))
+        pairs = (
+            ("dual", "dual", reply.duals),
+            ("ipopt_zL_out", "ipopt_zL_in", reply.zl),
+            ("ipopt_zU_out", "ipopt_zU_in", reply.zu),
+        )
         for out, inp, values in pairs:
             if out in suffixes and values is not None:
-                nonzero = np.flatnonzero(values)
-                placed = np.where(values != 0, values, 0.0)  # as a suffix of the nonzero ones is placed
-                self.loaded[inp] = (self.var_ids[nonzero].tolist(), values[nonzero].tolist(), placed)
+                placed = values if out == "dual" else np.where(values != 0, values, 0.0)  # 0 where none is held
+                self.loaded[inp] = (list(suffixes[out].items()), placed)
 
     def arrays(self, lists: dict[str, list], place: Any) -> tuple:
         """(row duals, zL, zU) to send — None for a start not given — from the active export suffixes
@@ -225,10 +225,10 @@ class LiveStarts:
         if len(suffixes) != 1:
             return None
         items = list(suffixes[0].items())
-        keys = list(map(id, map(itemgetter(0), items)))
         loaded = self.loaded.get(name)
-        if loaded is not None and keys == loaded[0] and list(map(itemgetter(1), items)) == loaded[1]:
-            return loaded[2]
+        if loaded is not None and len(items) == len(loaded[0]) and all(map(is_, items, loaded[0])):
+            return loaded[1]  # the entries the last solve loaded (the carried ones are the same objects)
+        keys = list(map(id, map(itemgetter(0), items)))
         at, size, missing = (self.row_at, self.m, math.nan) if name == "dual" else (self.var_at, self.n, 0.0)
         pos = np.fromiter(map(at.get, keys, repeat(-1)), np.int64, len(items))
         if (pos < 0).any():
