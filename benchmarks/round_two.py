@@ -45,6 +45,17 @@ Measured (2026-12-18, ``comparisons/results/round_two.md``; this 2-vCPU VM share
 * The re-solve rows were measured again after the re-solve levers of the same day (lazy Result tables, Ipopt's own
   objective, bounds and suffixes in one pass; ``--parts resolve``, load 0.9, 50 re-solves): live 1.45×, files
   3.13× (they replace that part's rows in ``round_two.csv``).
+
+Measured again (2026-12-18, session 10, after the driver's re-optimisation, Ipopt's timer patch, MUMPS without
+save/restore and the re-solve's Python passes; ``--parts oneshot resolve delta --cases "pendulum N=100" "chain
+n=5" "chain n=20" arm``, quiet machine, load 0.9, 3 rounds; these rows replace the earlier ones in
+``round_two.csv``, the other rows are the earlier run's):
+
+* pendulum N = 100 0.71× (mapped 1.32×), chain 5 0.95× (mapped 0.95×), arm 0.88× (mapped 1.19×): the one-shot
+  target ≤ 1.0× met against the harness's CasADi, and for the chain against the mapped build too;
+* chain 20 0.79× (mapped 0.75×; Ipopt's own time 0.74× CasADi's): the ≤ 1.2× target met;
+* re-solve live 1.14× (files 2.91×): not met; the pushing δ loop 2.58× the one-run reference (4.72 vs 1.67 s,
+  449 vs 155 iterations): not met.
 """
 
 from __future__ import annotations
