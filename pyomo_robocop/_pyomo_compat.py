@@ -95,8 +95,8 @@ def var_bounds(variables: list) -> list[tuple[Any, Any]]:
     return out
 
 
-_PLAIN_BOUND = {float, int, type(None)}
 _FLOAT_INT = (float, int)
+_PLAIN_BOUND = {*_FLOAT_INT, type(None)}
 
 
 def copy_map(source: Any, target: Any) -> None:

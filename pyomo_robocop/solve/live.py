@@ -45,11 +45,13 @@ def run_from_reply(
     evaluate_objective: bool,
     order: ModelOrder | None = None,
     sense: int | None = None,
+    starts: LiveStarts | None = None,
 ) -> IpoptRun:
     """The :class:`IpoptRun` of one live solve; the point and suffixes are loaded into ``model``; with
     ``order``, ``run.multipliers`` holds ((variables, rows), dual, zL, zU) in the model's order.  ``sense``:
     that of the file's objective (None without one); with ``evaluate_objective`` the run's objective is the
-    value Ipopt computed at the returned point (:func:`reply_objective`), not evaluated again in Python."""
+    value Ipopt computed at the returned point (:func:`reply_objective`), not evaluated again in Python.
+    ``starts``: the cached file's :class:`LiveStarts`, told what was loaded."""
     timing = {"process": reply.seconds}
     log = reply.log
     if reply.timed_out:
@@ -69,9 +71,11 @@ def run_from_reply(
         run.message = f"Ipopt printed 'EXIT: {message}' but returned no point"
         return run
     if reply.solver_return in POINT_LOADED:
-        load_point(model, reply, variables, rows)
+        suffixes = load_point(model, reply, variables, rows)
         run.point_loaded = True
-        if order is not None and "dual" in dict(active_import_suffix_generator(model)):
+        if starts is not None:
+            starts.remember(suffixes, reply)
+        if order is not None and "dual" in suffixes:
             run.multipliers = (order.counts, *order.multipliers(reply))
     note_evaluation_errors(run, model, False)
     if evaluate_objective and run.point_loaded and sense is not None:
@@ -93,10 +97,11 @@ def reply_objective(run: IpoptRun, reply: ServerReply, sense: int) -> None:
     run.objective = float(value)
 
 
-def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list) -> None:
+def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list) -> dict[str, Any]:
     """Values and import suffixes as ``model.solutions.load_from`` loads them from the ``.sol`` file: every
     active import suffix of ``model`` is cleared, then ``dual`` gets every row's dual and ``ipopt_zL_out`` /
-    ``ipopt_zU_out`` the nonzero bound multipliers (ASL writes a suffix's nonzero entries only)."""
+    ``ipopt_zU_out`` the nonzero bound multipliers (ASL writes a suffix's nonzero entries only).  Returns the
+    active import suffixes by name."""
     for var, value in zip(variables, reply.x.tolist()):
         var.set_value(value, skip_validation=True)
     suffixes = dict(active_import_suffix_generator(model))
@@ -108,6 +113,7 @@ def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list)
         if name in suffixes:
             nonzero = np.flatnonzero(values)
             fill_map(suffixes[name], zip(map(variables.__getitem__, nonzero.tolist()), values[nonzero].tolist()))
+    return suffixes
 
 
 class ModelOrder:
@@ -179,12 +185,11 @@ class LiveStarts:
         self.n, self.m = len(variables), len(rows)
         self.loaded: dict[str, tuple[list, np.ndarray]] = {}
 
-    def remember(self, model: pe.Block, reply: ServerReply) -> None:
-        """Keep what :func:`load_point` loaded from ``reply``: the entries it put into each import suffix (every
-        row's dual; the nonzero bound multipliers), the very ``(key, value)`` objects the suffix holds, and the
-        array they came from.  A suffix still holding those objects holds those numbers (an entry set again is
-        a new object: it is then placed anew)."""
-        suffixes = dict(active_import_suffix_generator(model))
+    def remember(self, suffixes: dict[str, Any], reply: ServerReply) -> None:
+        """Keep what :func:`load_point` loaded from ``reply`` into the import ``suffixes`` (by name): the entries
+        it put into each (every row's dual; the nonzero bound multipliers), the very ``(key, value)`` objects the
+        suffix holds, and the array they came from.  A suffix still holding those objects holds those numbers
+        (an entry set again is a new object: it is then placed anew)."""
         self.loaded = {}
         pairs = (
             ("dual", "dual", reply.duals),

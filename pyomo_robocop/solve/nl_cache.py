@@ -396,10 +396,8 @@ class NlCache:
         objectives = c["fingerprint"]["active objectives"]  # current: the fingerprint was checked above
         run = run_from_reply(
             self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective, self._order,
-            objectives[0][2] if objectives else None,
+            objectives[0][2] if objectives else None, c["starts"],
         )  # fmt: skip
-        if run.point_loaded:
-            c["starts"].remember(self.model, reply)
         run.start, run.nl_write = begin, self.last_write
         run.timing["nl_write"] = prepared
         run.timing["solve_total"] = time.perf_counter() - start
