@@ -44,8 +44,8 @@ def fill_map(cmap: Any, items: Any) -> None:
     """Add ``(key, value)`` tuples to a ``ComponentMap`` or a ``Suffix`` in one go, as item-by-item assignment
     would (keys: component *data*, e.g. rows and variables — a ``Suffix`` expands an indexed component key,
     which this does not; loading a solve's multipliers fills one entry per row and variable).  When the map
-    hashes every key's class by ``id`` (as it does components), the keys are hashed in one C-level pass
-    (1.4 µs → 0.45 µs an entry)."""
+    hashes every key's class by ``id`` (as it does variables) or by the key itself (as it does rows), the keys
+    are hashed in one C-level pass (1.4 µs → 0.45 µs an entry)."""
     from itertools import repeat
     from operator import itemgetter
 
@@ -54,21 +54,57 @@ def fill_map(cmap: Any, items: Any) -> None:
 
     items = items if items.__class__ is list else list(items)
     keys = list(map(itemgetter(0), items))
-    by_id = type(hasher)._unhashable
+    dispatch = type(hasher)
+    ways = set()
     for cls in set(map(type, keys)):
-        if hasher[cls] is not by_id:  # a class met for the first time is resolved by hashing one of its keys
-            hasher[cls](next(k for k in keys if type(k) is cls))
-        if hasher[cls] is not by_id:
-            cmap._dict.update((hasher[k.__class__](k), (k, v)) for k, v in items)
-            return
-    cmap._dict.update(zip(zip(repeat(_HashKey), map(id, keys)), items))
+        if hasher[cls] not in (dispatch._unhashable, dispatch._hashable):
+            hasher[cls](next(k for k in keys if type(k) is cls))  # resolves a class met for the first time
+        ways.add(hasher[cls])
+    if ways <= {dispatch._unhashable}:
+        cmap._dict.update(zip(zip(repeat(_HashKey), map(id, keys)), items))
+    elif ways == {dispatch._hashable}:
+        cmap._dict.update(zip(keys, items))
+    else:
+        cmap._dict.update((hasher[k.__class__](k), (k, v)) for k, v in items)
 
 
-def var_bounds(variables: list) -> list[tuple[Any, Any]]:
-    """Each variable's ``bounds`` (lb, ub; None for none), as ``VarData.bounds`` gives them — read straight from
-    the stored bounds where they are plain finite numbers or None on the ``Reals`` domain (``bounds`` resolves
-    domain and expression bounds at ~2 µs a variable; a live re-solve reads every variable's): when all of them
-    are, in C-level passes, else variable by variable."""
+def load_values(variables: list, values: list) -> None:
+    """``var.set_value(value, skip_validation=True)`` for each pair, in one C-level pass per attribute
+    (``values``: Python floats, as a solver's point; ~1 µs a variable item by item, and a re-solve loads every
+    variable).  Each variable is marked current as ``set_value`` marks it; while Pyomo's stale flag is in its
+    "delayed" mode (just after a solution was loaded) the variables are set one by one, as its rule depends
+    on their order."""
+    from collections import deque
+    from itertools import repeat
+
+    from pyomo.core.staleflag import StaleFlagManager
+
+    if getattr(StaleFlagManager.get_flag, "__func__", None) is not type(StaleFlagManager)._get_flag:
+        for var, value in zip(variables, values):
+            var.set_value(value, skip_validation=True)
+        return
+    deque(map(setattr, variables, repeat("_value"), values), 0)
+    deque(map(setattr, variables, repeat("_stale", len(variables)), repeat(StaleFlagManager.get_flag(0))), 0)
+
+
+def var_values(items: list) -> list | None:
+    """``[v.value for v in items]`` read from the stored values in one C-level pass when every item is a
+    variable (``VarData``; the property costs ~0.1 µs an item, a result takes every trajectory value at
+    every solve); None when some item is not (an expression, a number)."""
+    from operator import attrgetter
+
+    from pyomo.core.base.var import VarData
+
+    if not all(issubclass(cls, VarData) for cls in set(map(type, items))):
+        return None
+    return list(map(attrgetter("_value"), items))
+
+
+def var_bound_lists(variables: list) -> tuple[list, list]:
+    """The variables' lower and upper bounds (None for none), as ``VarData.bounds`` gives them — read straight
+    from the stored bounds where they are plain finite numbers or None on the ``Reals`` domain (``bounds``
+    resolves domain and expression bounds at ~2 µs a variable; a live re-solve reads every variable's): when
+    all of them are, in C-level passes, else variable by variable."""
     from functools import partial
     from math import isfinite
     from operator import attrgetter, is_not
@@ -80,19 +116,16 @@ def var_bounds(variables: list) -> list[tuple[Any, Any]]:
     if domains <= {id(Reals)} and set(map(type, lower)).union(map(type, upper)) <= _PLAIN_BOUND:
         given = partial(is_not, None)
         if all(map(isfinite, filter(given, lower))) and all(map(isfinite, filter(given, upper))):
-            return list(zip(lower, upper))
-    out = []
-    for v in variables:
+            return lower, upper
+    for i, v in enumerate(variables):
         lb, ub = v._lb, v._ub
-        if (
+        if not (
             v._domain is Reals
             and (lb is None or (lb.__class__ in _FLOAT_INT and isfinite(lb)))
             and (ub is None or (ub.__class__ in _FLOAT_INT and isfinite(ub)))
         ):
-            out.append((lb, ub))
-        else:
-            out.append(v.bounds)
-    return out
+            lower[i], upper[i] = v.bounds
+    return lower, upper
 
 
 _FLOAT_INT = (float, int)
@@ -131,6 +164,8 @@ def rows_in_model(rows: list) -> list[bool]:
         comp = None if ref is None else ref()
         parent = None if comp is None or comp._parent is None else comp._parent()
         held[key] = parent is not None
+    if all(held.values()):
+        return list(map(attrgetter("_active"), rows))
     return [on and held[key] for on, key in zip(map(attrgetter("_active"), rows), map(id, refs))]
 
 

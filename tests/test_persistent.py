@@ -10,6 +10,7 @@ starts a new process on a new file, and an executable without the driver keeps u
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 import signal
@@ -375,3 +376,12 @@ def test_the_starts_sent_are_the_suffixes_even_when_edited_after_a_solve(server,
     live, files = cache.solve(opts), run_ipopt(b, opts, ipopt)
     assert live.nl_write == "live" and loaded(live, a) == loaded(files, b)
     cache.close()
+
+
+def test_bound_arrays_read_none_as_no_bound_and_keep_numbers():
+    from pyomo_robocop.solve.live import bound_arrays
+
+    xl, xu = bound_arrays([None, 1.0, -2, float("nan")], [3.0, None, 5, None])
+    assert np.array_equal(xl, [-math.inf, 1.0, -2.0, np.nan], equal_nan=True)  # a NaN stays what it was
+    assert list(xu) == [3.0, math.inf, 5.0, math.inf]
+    assert [a.shape for a in bound_arrays([], [])] == [(0,), (0,)]

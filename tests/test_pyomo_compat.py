@@ -150,7 +150,10 @@ def test_var_bounds_are_those_pyomo_resolves():
     with bounds of their own."""
     import pyomo.environ as pe
 
-    from pyomo_robocop._pyomo_compat import var_bounds
+    from pyomo_robocop._pyomo_compat import var_bound_lists
+
+    def var_bounds(variables):
+        return list(zip(*var_bound_lists(variables)))
 
     m = pe.ConcreteModel()
     m.p = pe.Param(initialize=2.5, mutable=True)
@@ -211,6 +214,7 @@ def test_fill_map_is_item_by_item_assignment():
         for k, v in items:
             slow[k] = v
         assert list(fast.items()) == list(slow.items()) and fast[keys[0]] == 0.0
+        assert list(fast._dict) == list(slow._dict)  # hashed as assignment hashes them (rows: by themselves)
     m.y = pe.Var()
     for keys in ([m.y, m.x[1], m.c[2]], [m.x[3], "a label", (1, 2)]):  # a scalar's class; natively hashable keys
         fast, slow = pe.ComponentMap(), pe.ComponentMap()
@@ -219,6 +223,45 @@ def test_fill_map_is_item_by_item_assignment():
         for k, v in items:
             slow[k] = v
         assert list(fast.items()) == list(slow.items()) and all(fast[k] == v for k, v in items)
+
+
+def test_var_values_are_the_value_property():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import var_values
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(3), initialize={0: 1.5, 2: -2.0})
+    m.y = pe.Var(initialize=4)
+    items = [*m.x.values(), m.y]
+    assert var_values(items) == [v.value for v in items] == [1.5, None, -2.0, 4]
+    assert var_values([m.y, m.x[0] + 1]) is None and var_values([m.y, 3.0]) is None
+
+
+def test_load_values_is_set_value_without_validation():
+    import pyomo.environ as pe
+    from pyomo.core.staleflag import StaleFlagManager
+
+    from pyomo_robocop._pyomo_compat import load_values
+
+    def pair():
+        m = pe.ConcreteModel()
+        m.x = pe.Var(range(4), bounds=(0, 1), within=pe.NonNegativeReals)
+        m.y = pe.Var(initialize=0.5)
+        return m, [*m.x.values(), m.y]
+
+    values = [2.0, -1.0, 0.25, float("nan"), 3.0]  # outside the bounds and the domain: not validated
+    for delayed in (False, True):
+        (_, fv), (_, sv) = pair(), pair()
+        StaleFlagManager.mark_all_as_stale(delayed=delayed)
+        load_values(fv[:3], values[:3])
+        for var, value in zip(sv[:3], values[:3]):
+            var.set_value(value, skip_validation=True)
+        assert [v.value for v in fv] == [v.value for v in sv] == [2.0, -1.0, 0.25, None, 0.5]
+        assert [v.stale for v in fv] == [v.stale for v in sv]
+        assert [v.stale for v in fv][:3] == [False] * 3
+        load_values(fv, values)
+        assert fv[3].value != fv[3].value and [v.stale for v in fv] == [False] * 5
 
 
 def test_var_and_row_states_are_what_the_public_attributes_give():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pyomo.environ as pe
 
+from pyomo_robocop._pyomo_compat import var_values
 from pyomo_robocop.results.codec import decode, encode
 from pyomo_robocop.results.complementarity import pair_layout, pairs_table, plot_complementarity
 from pyomo_robocop.results.figures import finish, pyplot
@@ -258,7 +260,10 @@ def _layout(tr: Any) -> dict[str, Any]:
 def _values(columns: list[list], width: int) -> np.ndarray:
     """The values of ``columns`` (one list of variables or expressions per point) as a (points, width) array,
     NaN where a value is unset or undefined."""
-    flat = [_value(v) for cols in columns for v in cols]
+    items = list(chain.from_iterable(columns))
+    flat = var_values(items)
+    if flat is None:
+        flat = [_value(v) for v in items]
     return np.array(flat, dtype=float).reshape(len(columns), width)
 
 

@@ -24,8 +24,9 @@ import numpy as np
 import pyomo.environ as pe
 from pyomo.common.collections import ComponentMap
 from pyomo.core.base.suffix import active_import_suffix_generator
+from pyomo.core.staleflag import StaleFlagManager
 
-from pyomo_robocop._pyomo_compat import fill_map
+from pyomo_robocop._pyomo_compat import fill_map, load_values
 from pyomo_robocop.solve.ipopt import IpoptRun, failure_message, note_evaluation_errors, parse_log
 from pyomo_robocop.solve.nl_segments import Changed
 from pyomo_robocop.solve.server import ServerReply
@@ -102,8 +103,8 @@ def load_point(model: pe.Block, reply: ServerReply, variables: list, rows: list)
     active import suffix of ``model`` is cleared, then ``dual`` gets every row's dual and ``ipopt_zL_out`` /
     ``ipopt_zU_out`` the nonzero bound multipliers (ASL writes a suffix's nonzero entries only).  Returns the
     active import suffixes by name."""
-    for var, value in zip(variables, reply.x.tolist()):
-        var.set_value(value, skip_validation=True)
+    StaleFlagManager.mark_all_as_stale()  # as the file route: a variable not in the file is stale
+    load_values(variables, reply.x.tolist())
     suffixes = dict(active_import_suffix_generator(model))
     for suffix in suffixes.values():
         suffix.clear_all_values()
@@ -155,11 +156,13 @@ def start_array(values: list) -> np.ndarray:
     return np.array(values, dtype=float)
 
 
-def bound_arrays(bounds: list[tuple[Any, Any]]) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) bounds as the driver takes them: ±inf for none."""
-    lower = np.array([-math.inf if lb is None else lb for lb, _ in bounds], dtype=float)
-    upper = np.array([math.inf if ub is None else ub for _, ub in bounds], dtype=float)
-    return lower, upper
+def bound_arrays(lower: list, upper: list) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) bounds as the driver takes them: ±inf for none (``lower``, ``upper``: numbers or None,
+    :func:`~pyomo_robocop._pyomo_compat.var_bound_lists`)."""
+    xl, xu = np.array(lower, dtype=float), np.array(upper, dtype=float)  # None reads as NaN
+    xl[np.fromiter(map(is_, lower, repeat(None)), bool, len(lower))] = -math.inf
+    xu[np.fromiter(map(is_, upper, repeat(None)), bool, len(upper))] = math.inf
+    return xl, xu
 
 
 def merge_suffixes(suffixes: list) -> Any:

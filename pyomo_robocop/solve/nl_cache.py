@@ -52,7 +52,7 @@ from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
-from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map, row_states, var_bounds, var_states
+from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map, row_states, var_bound_lists, var_states
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, StartPoint, child_environment, run_ipopt
 from pyomo_robocop.solve.live import (
@@ -252,7 +252,7 @@ class NlCache:
         return f"x{len(lines)}\n" + "".join(lines)
 
     def _b_segment(self) -> str:
-        return "b\n" + "".join(bound_line(*b) + "\n" for b in var_bounds(self._cached["variables"]))
+        return "b\n" + "".join(bound_line(*b) + "\n" for b in zip(*var_bound_lists(self._cached["variables"])))
 
     def _r_segment(self) -> str:
         c = self._cached
@@ -453,7 +453,7 @@ class NlCache:
         c = self._cached
         variables = c["variables"]
         x0 = start_array(values)
-        xl, xu = bound_arrays(var_bounds(variables))
+        xl, xu = bound_arrays(*var_bound_lists(variables))
         gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()
         if c["bound_rows"]:
             # the writer's visitor only for rows whose body is not a sum (BoundRow)

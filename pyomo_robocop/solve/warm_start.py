@@ -75,7 +75,8 @@ def carry_multipliers(model: pe.Block) -> None:
     dual = model.component("dual")
     keys = list(dual.keys())
     if all(issubclass(cls, ConstraintData) for cls in set(map(type, keys))):
-        stale = [c for c, kept in zip(keys, rows_in_model(keys)) if not kept]
+        kept = rows_in_model(keys)
+        stale = [] if all(kept) else [c for c, on in zip(keys, kept) if not on]
     else:
         stale = [c for c in keys if not _in_model(c)]
     for c in stale:
