@@ -21,7 +21,9 @@
 #      built from Debian's mumps source (trixie, 5.7.x), and link the AMPL
 #      driver statically against both.  Ipopt's source gets
 #      scripts/ipopt_driver/ipopt-3.11.9-timers.patch (its detailed timers
-#      only when printed), MUMPS -DNO_SAVE_RESTORE (issue 18).  Sequential MUMPS: a solver process
+#      only when printed) and ipopt-3.11.9-mumps-keep-analysis.patch (MUMPS's
+#      analysis kept across re-optimisations of one structure), MUMPS
+#      -DNO_SAVE_RESTORE (issue 18).  Sequential MUMPS: a solver process
 #      starts in a few ms (a trajectory optimisation may start it many
 #      times).  MUMPS 5.7 rather than bookworm's 5.5.1: on the same .nl files
 #      Ipopt's own CPU time is 2.2-4.4x lower (5.5.1 factorises these banded
@@ -70,7 +72,8 @@ WORK=$REPO_ROOT/.local/ipopt
 SRC=$WORK/src/coinor-ipopt   # unpacked Debian source of coinor-ipopt 3.11.9
 AMPL_DRIVER_SRC=$SRC/Ipopt/src/Apps/AmplSolver
 DRIVER_PATCH_DIR=$REPO_ROOT/scripts/ipopt_driver  # our TNLP subclass and AMPL function library
-IPOPT_PATCH=$DRIVER_PATCH_DIR/ipopt-3.11.9-timers.patch  # recipe 2 applies it to Ipopt's source
+# recipe 2 applies these to Ipopt's source (patch_ipopt_source)
+IPOPT_PATCHES=("$DRIVER_PATCH_DIR"/ipopt-3.11.9-timers.patch "$DRIVER_PATCH_DIR"/ipopt-3.11.9-mumps-keep-analysis.patch)
 FUNCLIB=$VENV_BIN/robocop_asl.so                  # installed beside the executable
 SERVER=robocop-ipopt-server                        # the persistent driver, installed beside it too
 BUILD=$WORK/build
@@ -85,7 +88,7 @@ RECIPE_STAMP=$BUILD/recipe
 # Ipopt patch): part of the cache key, and kept beside every driver it builds and installs, so that an
 # edit of them rebuilds (the build of an older checkout is not reused, an installed one not kept).
 patch_digest=$(cat "$DRIVER_PATCH_DIR"/robocop_tnlp.hpp "$DRIVER_PATCH_DIR"/robocop_delta.c \
-    "$DRIVER_PATCH_DIR"/robocop_server.cpp "$IPOPT_PATCH" | sha256sum | cut -c1-12)
+    "$DRIVER_PATCH_DIR"/robocop_server.cpp "${IPOPT_PATCHES[@]}" | sha256sum | cut -c1-12)
 DIGEST_STAMP=robocop-driver-digest  # in $BUILD and beside the installed executable
 FULL_FAILED=$WORK/full-recipe-failed
 RECIPE=${ROBOCOP_IPOPT_RECIPE:-full}
@@ -333,19 +336,28 @@ EOF
     make -C "$MUMPS_DIR/src" -j"$(nproc)" d >>"$FULL/mumps-build.log" 2>&1
 }
 
-# Apply $IPOPT_PATCH to the unpacked source $SRC once (the source is kept
-# for later builds).  The patch makes Ipopt's detailed timers, each of
-# whose starts and ends costs two getrusage system calls (many per
-# iteration), run only with print_timing_statistics yes, as 3.14 does with
-# timing_statistics; the overall and function-evaluation clocks that the
-# "Total CPU secs" lines print stay on.  Recipe 3 links Debian's libipopt
-# and its installed headers, which take precedence: it stays unpatched.
+# Apply $IPOPT_PATCHES to the unpacked source $SRC once each (the source is
+# kept for later builds).
+# - ipopt-3.11.9-timers.patch makes Ipopt's detailed timers, each of whose
+#   starts and ends costs two getrusage system calls (many per iteration),
+#   run only with print_timing_statistics yes, as 3.14 does with
+#   timing_statistics; the overall and function-evaluation clocks that the
+#   "Total CPU secs" lines print stay on.
+# - ipopt-3.11.9-mumps-keep-analysis.patch adds the option
+#   mumps_keep_analysis (default no): a re-optimization whose KKT matrix has
+#   the structure of the last one analysed skips MUMPS's analysis, as the
+#   iterations of one optimization do (a Resolver's warm re-solves set it).
+# Recipe 3 links Debian's libipopt and its installed headers, which take
+# precedence: it stays unpatched.
 patch_ipopt_source() {
-    if patch -d "$SRC" -p1 -R --dry-run -s -f <"$IPOPT_PATCH" >/dev/null 2>&1; then
-        return 0  # applied before
-    fi
-    log "patching Ipopt's source ($(basename "$IPOPT_PATCH"))"
-    patch -d "$SRC" -p1 -s -f --no-backup-if-mismatch <"$IPOPT_PATCH"
+    local one
+    for one in "${IPOPT_PATCHES[@]}"; do
+        if patch -d "$SRC" -p1 -R --dry-run -s -f <"$one" >/dev/null 2>&1; then
+            continue  # applied before
+        fi
+        log "patching Ipopt's source ($(basename "$one"))"
+        patch -d "$SRC" -p1 -s -f --no-backup-if-mismatch <"$one"
+    done
 }
 
 # Recipe 2: MUMPS from trixie's source, Ipopt 3.11.9 (library and AMPL
@@ -528,7 +540,7 @@ case $codename in
         [[ $RECIPE != full || -f $FULL_FAILED ]] || want_full=1
         ;;
 esac
-CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r3-$patch_digest/ipopt
+CACHED=$CACHE_ROOT/ipopt-3.11.9-mumps5.7-${codename#*:}-r4-$patch_digest/ipopt
 # a driver without a stamp predates recipe 2
 if [[ -x $BUILD/ipopt && -f $BUILD/robocop_asl.so && -x $BUILD/$SERVER ]] && ipopt_version "$BUILD/ipopt" >/dev/null &&
     [[ $(cat "$BUILD/$DIGEST_STAMP" 2>/dev/null) == "$patch_digest" ]] &&

@@ -22,7 +22,7 @@ import pyomo.environ as pe
 import pytest
 from test_nl_cache import loaded  # tests/ is on sys.path (pytest's rootdir-relative import)
 
-from pyomo_robocop.solve.executable import IpoptExecutable
+from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt, option_catalogue
 from pyomo_robocop.solve.ipopt import run_ipopt
 from pyomo_robocop.solve.mpcc import solve_mpcc
 from pyomo_robocop.solve.nl_cache import NlCache
@@ -33,6 +33,13 @@ from pyomo_robocop.testing.ocps import pendulum_ocp
 from pyomo_robocop.transform.complementarity import get_relaxation
 
 TRACE_KEYS = ["kind", "delta", "status", "iterations"]
+
+
+def fresh(ipopt) -> dict:
+    """The option that makes MUMPS analyse each request anew, as a fresh process does, so that the two routes
+    agree bit for bit (a Resolver's warm re-solves otherwise keep the analysis of one structure:
+    test_persistent_structure.py); {} for an Ipopt without it."""
+    return {"mumps_keep_analysis": "no"} if "mumps_keep_analysis" in (option_catalogue(ipopt) or {}) else {}
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +103,7 @@ def test_the_delta_loop_runs_the_same_solves_live(name, server, ipopt):
 
 
 def _pendulum_solver(**kw):
-    return pendulum_ocp(T=20, tf=2.0, theta0=0.0).solver(**kw)
+    return pendulum_ocp(T=20, tf=2.0, theta0=0.0).solver(options=fresh(find_ipopt()), **kw)
 
 
 def test_resolves_are_live_and_equal_to_the_file_route(server):

@@ -14,15 +14,25 @@ from __future__ import annotations
 import pyomo.environ as pe
 import pytest
 from test_nl_cache import loaded  # tests/ is on sys.path (pytest's rootdir-relative import)
-from test_persistent import _relaxed, server  # noqa: F401  (the fixture)
+from test_persistent import _relaxed, fresh, server  # noqa: F401  (the fixture)
 
+from pyomo_robocop.solve.executable import IpoptNotFoundError, find_ipopt
 from pyomo_robocop.solve.ipopt import run_ipopt
 from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.warm_start import carry_multipliers
 from pyomo_robocop.transform.complementarity import get_relaxation
 
+
+def _fresh() -> dict:
+    try:
+        return fresh(find_ipopt())
+    except IpoptNotFoundError:
+        return {}
+
+
 BASE = {"tol": 1e-8}
 WARM = {**BASE, "warm_start_init_point": "yes", "mu_init": 1e-4}
+ANALYSIS = "MUMPS used permuting_scaling"  # printed by each analysis at print_level 6
 
 
 def _trace(path) -> list[str]:
@@ -110,4 +120,37 @@ def test_the_driver_tells_build_time_options_apart(server, ipopt, tmp_path, text
     for options in (BASE, {**BASE, "tol": 1e-7}, {**BASE, key: value}, {**BASE, key: value, "tol": 1e-9}):
         assert cache.solve(options, env=env).status == "optimal"
     assert _trace(trace) == ["optimize", "reoptimize", "optimize", "reoptimize"]
+    cache.close()
+
+
+@pytest.mark.skipif(not _fresh(), reason="an Ipopt without mumps_keep_analysis (not recipe 2's build)")
+def test_mumps_keeps_its_analysis_for_one_structure_when_asked(server, ipopt):  # noqa: F811
+    """With ``mumps_keep_analysis yes`` (ipopt-3.11.9-mumps-keep-analysis.patch; a Resolver's warm re-solves set
+    it) a re-optimisation whose KKT matrix has the structure of the last one analysed skips MUMPS's analysis, as
+    the iterations of one solve do.  The pivot order is then the earlier matrix's, so the solve is the fresh
+    process's to rounding, not bit for bit.  Without it (Ipopt's default), or for a new structure, each request
+    analyses anew."""
+    a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
+    cache = NlCache(a, ipopt, get_relaxation(a))
+    keep = {**WARM, "print_level": 6, "mumps_keep_analysis": "yes"}
+    steps = [
+        (1.0, None, {**BASE, "print_level": 6}, True),  # the first solve analyses
+        (1e-2, None, keep, False),  # kept
+        (1e-3, None, {**WARM, "print_level": 6}, True),  # not asked to keep
+        (1e-4, None, keep, False),  # the analysis the step before made anew is kept
+        (1e-5, _fix_x1, keep, True),  # another structure
+    ]
+    for k, (delta, change, options, analyses) in enumerate(steps):
+        for m in (a, b):
+            get_relaxation(m).delta.set_value(delta)
+            if change is not None:
+                change(m)
+            carry_multipliers(m)
+        live, files = cache.solve(options), run_ipopt(b, options, ipopt)
+        assert live.nl_write == ("full" if k == 0 else "live"), cache.last_reason
+        assert live.status == files.status == "optimal", f"step {k}"
+        assert (ANALYSIS in live.log) is analyses and ANALYSIS in files.log, f"step {k}"
+        assert live.objective == pytest.approx(files.objective, rel=1e-9, abs=1e-12), f"step {k}"
+        pairs = zip(a.component_data_objects(pe.Var), b.component_data_objects(pe.Var))
+        assert all(v.value == pytest.approx(w.value, rel=1e-6, abs=1e-7) for v, w in pairs), f"step {k}"
     cache.close()

@@ -135,3 +135,19 @@ def test_a_result_keeps_its_own_solution_after_later_solves():
     copy = pickle.loads(pickle.dumps(smooth))
     for name in ("states", "derivatives", "algebraic", "controls", "parameters"):
         assert getattr(copy, name).equals(getattr(smooth, name)), name
+
+
+def test_warm_resolves_keep_mumps_analysis_where_ipopt_has_the_option(ipopt):
+    """A warm re-solve asks the package's Ipopt to keep MUMPS's analysis of the last solve of one structure
+    (test_persistent_structure.py shows it is kept); an Ipopt without the option gets Ipopt's warm start only."""
+    from pyomo_robocop.solve.executable import option_catalogue
+    from pyomo_robocop.solve.warm_start import WARM_RESOLVE, resolve_options
+
+    options = resolve_options(ipopt)
+    known = "mumps_keep_analysis" in (option_catalogue(ipopt) or {})
+    assert options == {**WARM_RESOLVE, **({"mumps_keep_analysis": "yes"} if known else {})}
+    solver = _pendulum(T=20).solver()
+    for theta0 in (0.0, 0.2, -0.1):  # the later two re-solve live with the analysis kept
+        solver.set_initial_state([theta0, 0.0])
+        res, fresh = solver.solve(), _pendulum(T=20, start=theta0).solve()
+        assert res.status == fresh.status == "optimal" and res.objective == pytest.approx(fresh.objective, rel=REL)

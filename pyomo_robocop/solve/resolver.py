@@ -4,7 +4,7 @@
 the same components — and between solves changes only *values*: the initial state (:meth:`set_initial_state`),
 a parameter (:meth:`set_parameter`), the bounds of a control, algebraic variable or parameter
 (:meth:`set_bounds`).  Each :meth:`solve` starts from the last solution with its multipliers (Ipopt's warm
-start, :data:`~pyomo_robocop.solve.warm_start.WARM_RESOLVE`) and returns an ordinary
+start, :func:`~pyomo_robocop.solve.warm_start.resolve_options`) and returns an ordinary
 :class:`~pyomo_robocop.results.Result`.  As Pyomo's persistent solvers and CasADi's ``Opti`` do, the model is
 built once; so is the ``.nl`` file: the initial state is held by bounds (lb = ub = x0, which Ipopt treats as
 fixed) rather than by fixing it, so every change above is one of values, and the δ loop's
@@ -35,7 +35,7 @@ from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
 from pyomo_robocop.solve.mpcc_options import mpcc_options
 from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.trajectory import solve
-from pyomo_robocop.solve.warm_start import WARM_RESOLVE, carry_multipliers, declare_suffixes
+from pyomo_robocop.solve.warm_start import carry_multipliers, declare_suffixes, resolve_options
 from pyomo_robocop.transform.complementarity import get_relaxation
 
 
@@ -182,7 +182,7 @@ class Resolver:
             writes = result.info["trace"]["nl_write"] if len(result.info["trace"]) else []
             self.nl_writes.update(str(w) for w in writes)
         else:
-            options = {**WARM_RESOLVE, **self.options} if warm else self.options
+            options = {**resolve_options(self.executable), **self.options} if warm else self.options
             result = solve(tr, options, self.executable, time_limit=time_limit, nl_source=self._cache)
             self.nl_writes[result.info["nl_write"]] += 1
         if self.solves:  # the model was built once, before the first solve: its build time is not this one's

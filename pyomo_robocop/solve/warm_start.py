@@ -18,6 +18,7 @@ import pyomo.environ as pe
 from pyomo.core.base.constraint import ConstraintData
 
 from pyomo_robocop._pyomo_compat import copy_map, fill_map, rows_in_model
+from pyomo_robocop.solve.executable import IpoptExecutable, option_catalogue
 from pyomo_robocop.transform.complementarity import ComplementarityError
 
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
@@ -25,6 +26,19 @@ WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
 # a solve started from a previous solution with its multipliers (a re-solve, initial_guess=<Result>): Ipopt's
 # warm start, with the barrier parameter near where the previous solve ended
 WARM_RESOLVE = {**WARM_START, "mu_init": 1e-6}
+# the package's Ipopt (scripts/ipopt_driver/ipopt-3.11.9-mumps-keep-analysis.patch) can keep MUMPS's analysis
+# (ordering, symbolic factorisation) from the last solve of the same KKT structure, as the iterations of one
+# solve do: a re-solve in a live process then skips it (cart-pole MPC horizon: 10.3 -> 6.2 ms of Ipopt's time
+# per re-solve, the same iterations and objectives to 1e-15; comparisons/results/persistent_driver.md)
+KEEP_ANALYSIS = {"mumps_keep_analysis": "yes"}
+
+
+def resolve_options(exe: IpoptExecutable) -> dict[str, str]:
+    """The Ipopt options of a warm re-solve on ``exe``: :data:`WARM_RESOLVE`, and :data:`KEEP_ANALYSIS` when
+    ``exe`` documents that option (an Ipopt without the package's patch does not)."""
+    catalogue = option_catalogue(exe) or {}
+    return {**WARM_RESOLVE, **(KEEP_ANALYSIS if all(k in catalogue for k in KEEP_ANALYSIS) else {})}
+
 
 SUFFIXES = {
     "ipopt_zL_out": pe.Suffix.IMPORT,
