@@ -52,7 +52,14 @@ from pyomo.core.expr import identify_mutable_parameters
 from pyomo.repn.plugins.nl_writer import NLWriter
 from pyomo.repn.util import FileDeterminism_to_SortComponents
 
-from pyomo_robocop._pyomo_compat import ampl_repn_visitor, nl_symbol_map, row_states, var_bound_lists, var_states
+from pyomo_robocop._pyomo_compat import (
+    ampl_repn_visitor,
+    nl_symbol_map,
+    row_states,
+    var_bound_lists,
+    var_states,
+    var_values,
+)
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.ipopt import IpoptRun, StartPoint, child_environment, run_ipopt
 from pyomo_robocop.solve.live import (
@@ -243,7 +250,7 @@ class NlCache:
         ]
 
     def _x_segment(self) -> str:
-        values = [v.value for v in self._cached["variables"]]
+        values = var_values(self._cached["variables"]) or [v.value for v in self._cached["variables"]]
         lines = [
             f"{i} {val if val.__class__ in _INT_FLOAT else float(val)!s}\n"
             for i, val in enumerate(values)
@@ -375,7 +382,7 @@ class NlCache:
                 self.last_write = "live"
             else:
                 self._start_server(server, child)
-            values = [v.value for v in self._cached["variables"]]
+            values = var_values(self._cached["variables"]) or [v.value for v in self._cached["variables"]]
             x0, bounds, starts = self._value_arrays(values)
         except Changed as why:
             self.last_reason = f"not solved live: {why}"
