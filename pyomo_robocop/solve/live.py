@@ -159,9 +159,9 @@ def start_array(values: list) -> np.ndarray:
 def bound_arrays(lower: list, upper: list) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) bounds as the driver takes them: ±inf for none (``lower``, ``upper``: numbers or None,
     :func:`~pyomo_robocop._pyomo_compat.var_bound_lists`)."""
-    xl, xu = np.array(lower, dtype=float), np.array(upper, dtype=float)  # None reads as NaN
-    xl[np.fromiter(map(is_, lower, repeat(None)), bool, len(lower))] = -math.inf
-    xu[np.fromiter(map(is_, upper, repeat(None)), bool, len(upper))] = math.inf
+    # (numpy reads None as NaN, but ~4x slower than this pass)
+    xl = np.array([-math.inf if lb is None else lb for lb in lower], dtype=float)
+    xu = np.array([math.inf if ub is None else ub for ub in upper], dtype=float)
     return xl, xu
 
 
