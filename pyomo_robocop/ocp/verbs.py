@@ -59,7 +59,7 @@ from pyomo_robocop.solve import solve, solve_ocp_mpcc
 from pyomo_robocop.solve.initial_guess import guess_from_result, set_profile, variable_points
 from pyomo_robocop.solve.mpcc_options import CONFIG as _LOOP_CONFIG
 from pyomo_robocop.solve.resolver import Resolver
-from pyomo_robocop.solve.warm_start import WARM_RESOLVE, declare_suffixes
+from pyomo_robocop.solve.warm_start import WARM_RESOLVE, declare_suffixes, prefer_point_warm_start
 
 # the keywords OCP.solve hands to the δ loop (solve_ocp_mpcc): its options, a preset and the relaxation
 LOOP_KEYWORDS = frozenset(_LOOP_CONFIG.keys()) | {"preset", "relaxation"}
@@ -111,6 +111,7 @@ class OCP:
         self._equations: list[tuple[str, Callable, str | None]] = []  # (label, g, slack name or None)
         self._slacks: list[str] = []
         self._pairs: list[tuple[str, str]] = []
+        self._switched: list[str] = []  # OCP.switched systems: the δ loop's warm_start="auto" takes "primal"
         self._running: list[Callable] = []
         self._terminal: list[Callable] = []
 
@@ -221,7 +222,9 @@ class OCP:
         ``signs`` one row of signs per mode, ``dynamics`` {state: one function per mode}; ``form`` "stewart"
         (mode weights θ) or "step" (step functions α of the c_j); ``start`` "zero" or "uniform" (Stewart's
         initial guess).  Returns the names of θ (or α)."""
-        return add_filippov(self, name, switching, signs, dynamics, form, start)
+        names = add_filippov(self, name, switching, signs, dynamics, form, start)
+        self._switched.append(name)
+        return names
 
     def complementarity(self, a: str, b: str):
         """0 ≤ a − lb_a ⊥ b − lb_b ≥ 0 for two algebraic variables (each measured from its lower bound)."""
@@ -299,6 +302,8 @@ class OCP:
                 set_profile(tr, kind, i, lambda t, init=var.init, what=what: guess_values(what, init, t, nodes))
         if any(m > 1 for m in self._holds.values()):
             hold_controls(tr, self._holds)
+        if self._switched:
+            prefer_point_warm_start(tr.model)
         return tr
 
     def solve(

@@ -1,7 +1,8 @@
 """The two ways δ goes to its floor: the outer loop of warm-started solves, and δ following μ in one run.
 
 :func:`run_outer_loop` — set δ (the relaxation's mutable Param), run Ipopt warm-started from the previous
-point (``mu_init`` = ``mu_init_factor``·δ bounded to [1e-9, 0.1]), measure the residual on the user's own
+point (``mu_init`` = ``mu_init_factor``·δ bounded to [1e-9, 0.1]; with its multipliers or without,
+``warm_start``: :mod:`~pyomo_robocop.solve.warm_start`), measure the residual on the user's own
 expressions, tighten δ by the rule; a failed step backs off from the last good point with half the step (on a
 log scale) up to ``max_backoffs`` times.  :func:`run_in_one` — PyRoboCOP's ``compladapt = 1`` in one Ipopt run
 (:mod:`pyomo_robocop.solve.in_run`).  :func:`finish` — the final polishing solve and the certificate.  Each
@@ -23,7 +24,13 @@ from pyomo_robocop.solve.ipopt import IpoptRun
 from pyomo_robocop.solve.mpcc_options import first_delta, within_tol
 from pyomo_robocop.solve.mpcc_step import OK_STATUSES, LoopState, logger, record_step, run_step
 from pyomo_robocop.solve.polish import attempt_polish
-from pyomo_robocop.solve.warm_start import WARM_START, carry_multipliers, restore_point, save_point
+from pyomo_robocop.solve.warm_start import (
+    WARM_START,
+    carry_multipliers,
+    point_warm_start,
+    restore_point,
+    save_point,
+)
 from pyomo_robocop.transform.complementarity import Residual, measure
 
 
@@ -84,9 +91,11 @@ def _relaxed_step(state: LoopState, delta: float) -> tuple[IpoptRun, Residual]:
     if state.good is not None or config.rule == "barrier":
         opts.setdefault("mu_init", min(0.1, max(1e-9, config.mu_init_factor * delta)))
     if state.good is not None:
-        for key, value in WARM_START.items():
+        primal = config.warm_start == "primal"
+        for key, value in (point_warm_start(delta) if primal else WARM_START).items():
             opts.setdefault(key, value)
-        carry_multipliers(model)
+        if not primal:
+            carry_multipliers(model)
     t0 = time.perf_counter()
     run = run_step(model, opts, state.exe, state.cache, time_limit=state.remaining())
     state.last_run = run

@@ -56,7 +56,7 @@ from pyomo_robocop.solve.mpcc_options import (  # noqa: F401  (DEFAULT_IPOPT ...
 )
 from pyomo_robocop.solve.mpcc_step import LoopState, objective_values, progress_display
 from pyomo_robocop.solve.nl_cache import NlCache
-from pyomo_robocop.solve.warm_start import declare_suffixes, save_point
+from pyomo_robocop.solve.warm_start import declare_suffixes, save_point, warm_start_mode
 from pyomo_robocop.transform.complementarity import (
     PENALTY_RELAXATIONS,
     ComplementarityError,
@@ -76,7 +76,8 @@ class MpccResult:
     ``nl_write_seconds`` the time for it, NaN on the SolverFactory route, ``ipopt_seconds`` Ipopt's own time as it
     printed it), ``certificate``, ``seconds`` (wall time), ``last_run``, ``delta_path`` (for
     ``rule="barrier_in_run"``: each change of δ inside the run — Ipopt iteration, μ, δ), ``rule`` the rule
-    that ran (its name, or "callable")."""
+    that ran (its name, or "callable"), ``warm_start`` how the steps were warm-started ("multipliers" or
+    "primal", :mod:`~pyomo_robocop.solve.warm_start`)."""
 
     status: str
     message: str
@@ -91,6 +92,7 @@ class MpccResult:
     last_run: IpoptRun | None = None
     delta_path: pd.DataFrame | None = None  # rule="barrier_in_run": δ's changes inside the run
     rule: str = ""
+    warm_start: str = ""  # how the steps were warm-started: "multipliers" or "primal" ("auto" resolved)
 
     @property
     def success(self) -> bool:
@@ -124,6 +126,7 @@ class MpccResult:
                 },
                 "delta_path": self.delta_path,
                 "rule": self.rule,
+                "warm_start": self.warm_start,
             }
         )
 
@@ -149,6 +152,10 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
     start = time.perf_counter()
     exe = config.executable or find_ipopt()
     config = resolve_fallback(config, exe)
+    warm_start = warm_start_mode(model, config.warm_start)
+    if warm_start != config.warm_start:
+        config = config()
+        config.warm_start = warm_start
     in_run = config.rule == "barrier_in_run"
     library = require_library(exe) if in_run else None
     record = _relaxation_record(model, config)
@@ -194,6 +201,7 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
         state.last_run,
         state.delta_path,
         rule,
+        config.warm_start,
     )
 
 

@@ -19,6 +19,7 @@ from pyomo.common.config import Bool, ConfigDict, ConfigValue, In, NonNegativeIn
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
 from pyomo_robocop.solve.in_run import delta_library
+from pyomo_robocop.solve.warm_start import WARM_STARTS
 from pyomo_robocop.transform.complementarity import RELAXATIONS
 
 RULES = ("linear", "superlinear", "barrier", "barrier_in_run")
@@ -36,6 +37,8 @@ NOSNOC_IPOPT = {
     "mu_oracle": "quality-function",
     "warm_start_init_point": "no",
     "mu_init": 0.1,
+    "bound_push": 0.01,  # Ipopt's defaults, as nosnoc's (warm_start="primal" would scale them with δ)
+    "bound_frac": 0.01,
 }
 
 PRESETS: dict[str, dict[str, Any]] = {
@@ -59,6 +62,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "delta0": 1.0,
         "tol_measure": "product",
         "polish": False,
+        "warm_start": "primal",
         "options": NOSNOC_IPOPT,
     },
 }
@@ -185,6 +189,10 @@ def _declare_stop(config: ConfigDict) -> None:
     add("polish", ConfigValue(True, Bool, "solve the tightened NLP (δ = 0, active set fixed) at the end"))
     add("biactive_tol", ConfigValue(1e-6, _positive_finite, "a pair is biactive when both sides are below"))
     add("mu_init_factor", ConfigValue(1.0, _positive_finite, "warm-started steps: mu_init = factor·δ"))
+    add(
+        "warm_start",
+        ConfigValue("auto", In(WARM_STARTS), "between steps: multipliers, primal (the point only) or auto"),
+    )
 
 
 def _declare_run(config: ConfigDict) -> None:

@@ -5,6 +5,18 @@ constraint duals (``dual``) travel from one solve to the next — between the δ
 :class:`~pyomo_robocop.solve.resolver.Resolver`'s re-solves, or from a ``Result`` (its ``info["multipliers"]``,
 a :class:`Multipliers`) to a new solve on the same grid.  A :class:`Point` keeps all of them so a failed step
 can go back to the last good one.
+
+**Two warm starts between the δ loop's steps** (``warm_start=`` of the loop, :data:`WARM_STARTS`):
+``"multipliers"`` — the point and its multipliers, Ipopt's warm start with both pushes at 1e-9
+(:data:`WARM_START`); ``"primal"`` — the point only: Ipopt estimates the multipliers afresh and moves the point
+off its bounds by min(0.01, 0.01·δ) (``bound_push``, ``bound_frac``; Ipopt's default 0.01 moved switched
+dynamics far off the last solution: θ = 0 → 0.01 is a residual of 25 in the motor's ẋ).  ``"auto"`` (the
+default) is ``"primal"`` for the nonsmooth routes — a model built with ``OCP.switched`` (marked by
+:func:`prefer_point_warm_start`) or given ``robocop.fesd`` — and ``"multipliers"`` for every other model.  Why
+the nonsmooth routes: a step's multipliers belong to μ ≈ 1e-9 at its end, and the next step starts at
+μ = δ with its rows G·H ≤ δ violated by 0.9·δ, so the carried multipliers jam the first iterations (the
+motor with friction on Radau 2: one step of 349 iterations with steps of 1e-4; 612 → 221 iterations over the
+loop, the cart-pole's Radau 2 + FESD 488 → 460: ``docs/guide/nonsmooth.md``).
 """
 
 from __future__ import annotations
@@ -19,9 +31,13 @@ from pyomo.core.base.constraint import ConstraintData
 
 from pyomo_robocop._pyomo_compat import copy_map, fill_map, rows_in_model
 from pyomo_robocop.transform.complementarity import ComplementarityError
+from pyomo_robocop.transform.fesd import get_fesd
 
 # only options the 3.11 AMPL driver knows as keywords (others abort the run: "Unknown keyword")
 WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9}
+WARM_STARTS = ("auto", "multipliers", "primal")
+# "primal": the pushes off the bounds scale with δ, never above Ipopt's default 0.01
+PRIMAL_PUSH = 0.01
 # a solve started from a previous solution with its multipliers (a re-solve, initial_guess=<Result>): Ipopt's
 # warm start, with the barrier parameter near where the previous solve ended
 WARM_RESOLVE = {**WARM_START, "mu_init": 1e-6}
@@ -33,6 +49,33 @@ SUFFIXES = {
     "ipopt_zU_in": pe.Suffix.EXPORT,
     "dual": pe.Suffix.IMPORT_EXPORT,
 }
+
+
+class _WarmStartData:
+    def __init__(self) -> None:
+        self.point_only = False
+
+
+pe.Block.register_private_data_initializer(_WarmStartData)
+
+
+def prefer_point_warm_start(model: pe.Block) -> None:
+    """Mark ``model`` for ``warm_start="auto"`` to start each δ step from the point only (module docstring)."""
+    model.private_data().point_only = True
+
+
+def warm_start_mode(model: pe.Block, given: str) -> str:
+    """``given`` resolved: "auto" → "primal" for a marked model or one with ``robocop.fesd``, else
+    "multipliers"; "multipliers" and "primal" stay."""
+    if given != "auto":
+        return given
+    return "primal" if model.private_data().point_only or get_fesd(model) is not None else "multipliers"
+
+
+def point_warm_start(delta: float) -> dict[str, Any]:
+    """Ipopt's options for a step at ``delta`` started from the last point only (``warm_start="primal"``)."""
+    push = min(PRIMAL_PUSH, PRIMAL_PUSH * delta)
+    return {"warm_start_init_point": "no", "bound_push": push, "bound_frac": push}
 
 
 def _set_direction(suffix: pe.Suffix, direction: Any) -> None:
