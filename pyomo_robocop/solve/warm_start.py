@@ -9,8 +9,9 @@ can go back to the last good one.
 **Two warm starts between the δ loop's steps** (``warm_start=`` of the loop, :data:`WARM_STARTS`):
 ``"multipliers"`` — the point and its multipliers, Ipopt's warm start with both pushes at 1e-9
 (:data:`WARM_START`); ``"primal"`` — the point only: Ipopt estimates the multipliers afresh and moves the point
-off its bounds by min(0.01, 0.01·δ) (``bound_push``, ``bound_frac``; Ipopt's default 0.01 moved switched
-dynamics far off the last solution: θ = 0 → 0.01 is a residual of 25 in the motor's ẋ).  ``"auto"`` (the
+off its bounds by min(0.01, 0.01·δ) (``bound_push``, ``bound_frac``; Ipopt's default 0.01 moves every variable
+at a bound — θ, λ, FESD's element lengths — by up to 1% of its range: the motor's FESD step at δ = 1e-3 then
+started at an infeasibility of 25).  ``"auto"`` (the
 default) is ``"primal"`` for the nonsmooth routes — a model built with ``OCP.switched`` (marked by
 :func:`prefer_point_warm_start`) or given ``robocop.fesd`` — and ``"multipliers"`` for every other model.  Why
 the nonsmooth routes: a step's multipliers belong to μ ≈ 1e-9 at its end, and the next step starts at
