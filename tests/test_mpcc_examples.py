@@ -20,14 +20,28 @@ def pushing_slipping(example_script):
     return example_script("pushing_slipping")
 
 
-def test_pushing_slipping_default_loop_is_optimal_with_small_residual(pushing_slipping):
-    res = pushing_slipping.solve_default()
+@pytest.fixture(scope="module")
+def slipping_default(pushing_slipping):
+    return pushing_slipping.solve_default()
+
+
+def test_pushing_slipping_default_loop_is_optimal_with_small_residual(slipping_default):
+    res = slipping_default
     assert res.status == "optimal", res.message
     assert res.info["residual"] <= 1e-8
     assert res.info["certificate"].stationarity == "S"
     reference = SLIPPING_REFERENCE["objective"]
     assert res.objective == pytest.approx(reference, rel=DEFAULT_OBJECTIVE_REL_TOL)
     assert res.final_state[2] == pytest.approx(3.14159265, abs=1e-7)
+
+
+def test_pushing_slipping_first_step_starts_in_restoration(slipping_default):
+    """Issue 18: the zero guess decides no pair and misses the goal by π, so the first relaxed step begins in
+    Ipopt's restoration phase (solve/first_step.py).  Measured: 49 iterations in the first step (281 without),
+    234 in the loop (449 without; the one-run reference settings take 155)."""
+    iterations = slipping_default.info["mpcc"].trace["iterations"]
+    assert iterations.iloc[0] <= 100
+    assert iterations.sum() <= 300
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from pathlib import Path
 from pyomo.common.config import ConfigDict
 
 from pyomo_robocop.solve.certificate import unpolished
-from pyomo_robocop.solve.first_step import retry_delta, start_delta
+from pyomo_robocop.solve.first_step import cold_options, retry_delta, start_delta
 from pyomo_robocop.solve.in_run import DeltaRule, delta_environment, live_delta, read_delta_log
 from pyomo_robocop.solve.ipopt import IpoptRun
 from pyomo_robocop.solve.mpcc_options import first_delta, within_tol
@@ -87,6 +87,13 @@ def _relaxed_step(state: LoopState, delta: float) -> tuple[IpoptRun, Residual]:
         for key, value in WARM_START.items():
             opts.setdefault(key, value)
         carry_multipliers(model)
+    else:
+        cold, note = cold_options(model, state.record, config)
+        for key, value in cold.items():
+            opts.setdefault(key, value)
+        if note is not None and note not in state.notes:
+            state.notes.append(note)
+            logger.debug("%s", note)
     t0 = time.perf_counter()
     run = run_step(model, opts, state.exe, state.cache, time_limit=state.remaining())
     state.last_run = run

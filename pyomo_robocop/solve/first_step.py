@@ -19,6 +19,20 @@ former default δ0 = 1; a consistent guess (every pair strictly complementary, e
 from the start point with δ ← min(100·δ, top of the range), at most ``first_retries`` times (default 2), each
 logged on ``pyomo_robocop.mpcc`` (INFO; DEBUG with ``progress=False``) and named in the result's message;
 a first step at the top of the range is not retried.
+
+**A start that says nothing** (``first_restoration``, default 1).  When δ0 is read from the start point, every
+pair is undecided there (a start of zeros) and a free variable's bounds or an active row are violated by more
+than ``first_restoration`` (in their own units: a final state held by its bounds counts), the guess carries
+neither contacts nor a trajectory, and the first step begins in Ipopt's feasibility restoration phase
+(``start_with_resto``), leaving it only once the infeasibility is down to a tenth
+(``required_infeasibility_reduction`` 0.1; Ipopt's 0.9 returns after a tenth's progress).  Without it Ipopt's
+filter line search crawls from such a start and calls restoration again and again: pushing with slipping from
+its zero guess took 281 iterations in its first step, 49 this way (the loop 449 → 234).  Only such starts:
+from guesses that decide pairs, or with δ0 given, restoration first cost more where it was measured (car
+parking 289 → 685 iterations, the block against the wall 96 → 157, a belt-drive solve failed); a start
+within the threshold keeps the plain step (Ipopt also refuses restoration at an almost feasible point).
+``first_restoration=float("inf")`` turns it off; options given for the step (``options``, ``step_options``)
+win.
 """
 
 from __future__ import annotations
@@ -26,6 +40,7 @@ from __future__ import annotations
 import logging
 import math
 
+import pyomo.environ as pe
 from pyomo.common.config import ConfigDict
 
 from pyomo_robocop.transform.complementarity import Relaxation, measure
@@ -34,6 +49,8 @@ logger = logging.getLogger("pyomo_robocop.mpcc")
 
 RETRY_FACTOR = 100.0  # a failed first step is retried at RETRY_FACTOR·δ
 AUTO_RULES = ("linear", "superlinear")
+# a cold first step from a start far from feasible (module docstring)
+RESTORATION_START = {"start_with_resto": "yes", "required_infeasibility_reduction": 0.1}
 
 
 def pair_ask(G: float, H: float, tol: float) -> float:
@@ -49,14 +66,20 @@ def pair_ask(G: float, H: float, tol: float) -> float:
     return max(G * H, 0.0)
 
 
-def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
-    """δ0 from the start point (module docstring) and one sentence saying how it was chosen."""
-    lo, hi = config.delta0_range
+def pair_asks(record: Relaxation, config: ConfigDict) -> list[float]:
+    """Every pair's ask (:func:`pair_ask`) at the current point, in the record's order."""
     asks = []
     for pair, (_, G, H, _, _) in zip(record.measured, measure(record).per_pair):  # per_pair: same order
         if pair.kind == "mcp" and not math.isnan(G):  # boxed v ⊥ g: v's distance to its nearer bound against g
             G = min(abs(G - pair.lo), abs(pair.hi - G))
         asks.append(pair_ask(G, H, config.biactive_tol))
+    return asks
+
+
+def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
+    """δ0 from the start point (module docstring) and one sentence saying how it was chosen."""
+    lo, hi = config.delta0_range
+    asks = pair_asks(record, config)
     if not asks:
         return hi, f"delta0 = {hi:.3g} (no pairs)"
     biactive = sum(math.isinf(a) for a in asks)
@@ -78,10 +101,15 @@ def start_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
     given = config.delta0
     if isinstance(given, float):
         return max(given, config.delta_min), f"delta0 = {given:.3g} (given)"
-    if config.rule in AUTO_RULES or callable(config.rule):
+    if _automatic(config):
         return auto_delta(record, config)
     delta = 0.1 if config.rule == "barrier" else 1.0
     return max(delta, config.delta_min), f"delta0 = {delta:.3g} (rule {config.rule})"
+
+
+def _automatic(config: ConfigDict) -> bool:
+    """Whether δ0 is read from the start point (``delta0`` None or "auto" with an automatic rule)."""
+    return not isinstance(config.delta0, float) and (config.rule in AUTO_RULES or callable(config.rule))
 
 
 def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
@@ -98,3 +126,48 @@ def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
         looser,
     )
     return looser
+
+
+def start_violation(model: pe.Block, limit: float = math.inf) -> float:
+    """The largest violation at the current point of a free variable's bounds (Ipopt moves the variable
+    inside, so the rows see the difference: a final state held by its bounds) or an active row's bounds
+    (rows that cannot be evaluated, e.g. with a variable without a value, are skipped); returns as soon as
+    one exceeds ``limit``."""
+    worst = 0.0
+    for var in model.component_data_objects(pe.Var, active=True, descend_into=True):
+        value = var.value
+        if value is not None and not var.fixed:
+            worst = max(worst, _outside(value, var.lb, var.ub))
+            if worst > limit:
+                return worst
+    for row in model.component_data_objects(pe.Constraint, active=True, descend_into=True):
+        body = pe.value(row.body, exception=False)
+        if body is not None and math.isfinite(body):
+            worst = max(worst, _outside(body, row.lb, row.ub))
+            if worst > limit:
+                return worst
+    return worst
+
+
+def _outside(value: float, lo: float | None, hi: float | None) -> float:
+    """How far ``value`` lies outside [lo, hi] (None: no bound), 0 inside."""
+    return max(0.0, 0.0 if lo is None else lo - value, 0.0 if hi is None else value - hi)
+
+
+def cold_options(model: pe.Block, record: Relaxation, config: ConfigDict) -> tuple[dict, str | None]:
+    """Ipopt options for a step without a solved point before it: :data:`RESTORATION_START` when δ0 is read
+    from a start point that decides no pair and violates a bound or row by more than ``first_restoration``
+    (module docstring), with a sentence saying so; else none."""
+    limit = config.first_restoration
+    if math.isinf(limit) or not _automatic(config):
+        return {}, None
+    asks = pair_asks(record, config)
+    if not asks or not all(math.isinf(a) for a in asks):
+        return {}, None
+    worst = start_violation(model, limit)
+    if worst <= limit:
+        return {}, None
+    return dict(RESTORATION_START), (
+        f"the start point decides no pair and violates a bound or row by {worst:.3g} > first_restoration = "
+        f"{limit:.3g}: the first step starts in Ipopt's restoration phase"
+    )
