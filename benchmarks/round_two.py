@@ -56,6 +56,15 @@ n=5" "chain n=20" arm``, quiet machine, load 0.9, 3 rounds; these rows replace t
 * chain 20 0.79× (mapped 0.75×; Ipopt's own time 0.74× CasADi's): the ≤ 1.2× target met;
 * re-solve live 1.14× (files 2.91×): not met; the pushing δ loop 2.58× the one-run reference (4.72 vs 1.67 s,
   449 vs 155 iterations): not met.
+
+Measured again (2026-12-18, session 11, ``--parts delta --repeats 5``, load 2.5-2.7; these rows replace the
+delta rows in ``round_two.csv``): after the first step from a start that says nothing begins in Ipopt's
+restoration phase (``solve/first_step.py``, ``first_restoration``), the pushing δ loop takes 234 iterations
+(first step 49; before 449, first step 281) and 1.54× the one-run reference's time (3.44 vs 2.34 s; 1.60× wall
+and 1.61× CPU in ``benchmarks/first_restoration.py`` at load 1.7-3.7): not met.  What remains is 79 iterations
+more than the reference (later steps of ~20 iterations each: Ipopt's warm-start push of the relaxed rows'
+slacks, 1e-2, exceeds δ below 1e-2) and the loop's fixed costs (the polishing solve's ``.nl`` write 0.13-0.43
+s, ~20-30 ms per later step).
 """
 
 from __future__ import annotations
