@@ -4,14 +4,15 @@
 
 Two parts, each interleaved in one process:
 
-* ``examples`` — the default loop of the examples whose problem functions take the loop's options, run three
-  ways: ``before`` (``first_restoration=inf``: the plain first step), ``default`` (a first step from a start
-  that decides no pair and violates a bound or row by > 1 begins in Ipopt's restoration phase,
-  ``solve/first_step.py``) and ``slack_push`` (the default plus ``options={"warm_start_slack_bound_push":
-  1e-9}``: the warm-started steps keep the relaxed rows' slacks where the previous step left them instead of
-  Ipopt's push of 1e-2·max(1, |bound|), which exceeds δ below 1e-2 — a lever measured, not a default).  Per
-  run: iterations of the first step and in all, steps, objective, status.  Iteration counts do not depend on
-  the machine's load.
+* ``examples`` — the default loop of the examples whose problem functions take the loop's options, run four
+  ways: ``before`` (``first_infeasibility_reduction=0.9``: Ipopt's own ``required_infeasibility_reduction``),
+  ``default`` (a first step from a start that decides no pair lets its restoration phase go on until the
+  infeasibility is down to 0.1, ``solve/first_step.py``), ``resto_start`` (such a first step also *starts* in
+  restoration, ``start_with_resto``: measured, not taken) and ``slack_push`` (the default plus
+  ``options={"warm_start_slack_bound_push": 1e-9}``: the warm-started steps keep the relaxed rows' slacks where
+  the previous step left them instead of Ipopt's push of 1e-2·max(1, |bound|), which exceeds δ below 1e-2 —
+  measured, not a default).  Per run: iterations of the first step and in all, objective.  Iteration counts do
+  not depend on the machine's load.
 * ``timing`` — pushing with slipping: the one-run reference settings (``solve_reference``: δ following μ
   inside one run), the default loop and ``before``, ``--rounds`` rounds, the order rotating; wall time and CPU
   time (this process, its finished children and the live ipopt servers it keeps, through psutil); ratios are
@@ -19,17 +20,12 @@ Two parts, each interleaved in one process:
 
 Writes ``first_restoration.md`` and ``first_restoration.csv`` (every run) to ``--out``.
 
-Measured (2026-12-18, this 2-vCPU VM shared with two other agents, load 3.3-3.7): see
-``comparisons/results/first_restoration.md``.  Pushing with slipping: first step 281 → 49 iterations, the loop
-449 → 234 (the reference 155), J 10.6546 → 10.5810 (both optimal, S-stationary, within 1 % of the reference's
-10.5965); the soft-wall pendulum 149 → 153 and the cart-pole with friction 379 → 368 (J unchanged) also start
-from zeros; the other examples' starts decide pairs or give δ0 and run as before.
+Measured (2026-12-18, this 2-vCPU VM shared with two other agents): ``comparisons/results/first_restoration.md``.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import platform
 import resource
@@ -41,10 +37,25 @@ import pandas as pd
 from common import RESULTS, example, md_table
 
 SLACK_PUSH = {"warm_start_slack_bound_push": 1e-9}
+RESTO_START = {"start_with_resto": "yes", "required_infeasibility_reduction": 0.1}
+
+
+def first_only(options: dict):
+    """``step_options`` giving ``options`` to the first step only."""
+    calls = []
+
+    def step(delta: float) -> dict:
+        calls.append(delta)
+        return dict(options) if len(calls) == 1 else {}
+
+    return step
+
+
 WAYS = {
-    "before": {"first_restoration": math.inf},
-    "default": {},
-    "slack_push": {"options": SLACK_PUSH},
+    "before": lambda: {"first_infeasibility_reduction": 0.9},
+    "default": dict,
+    "resto_start": lambda: {"step_options": first_only(RESTO_START)},
+    "slack_push": lambda: {"options": SLACK_PUSH},
 }
 
 
@@ -71,7 +82,7 @@ def examples_part() -> pd.DataFrame:
     rows = []
     for name, solve in cases().items():
         for way, options in WAYS.items():
-            res = solve(**options)
+            res = solve(**options())
             steps = res.info["mpcc"].trace["iterations"]
             rows.append(
                 {"part": "examples", "case": name, "way": way, "first step": int(steps.iloc[0]),
@@ -102,7 +113,7 @@ def timing_part(rounds: int) -> pd.DataFrame:
     calls = {
         "reference": lambda: slip.solve_reference(progress=False),
         "default": lambda: slip.solve_default(progress=False),
-        "before": lambda: slip.solve_default(progress=False, **WAYS["before"]),
+        "before": lambda: slip.solve_default(progress=False, **WAYS["before"]()),
     }
     rows = []
     for k in range(rounds):

@@ -35,13 +35,13 @@ def test_pushing_slipping_default_loop_is_optimal_with_small_residual(slipping_d
     assert res.final_state[2] == pytest.approx(3.14159265, abs=1e-7)
 
 
-def test_pushing_slipping_first_step_starts_in_restoration(slipping_default):
-    """Issue 18: the zero guess decides no pair and misses the goal by π, so the first relaxed step begins in
-    Ipopt's restoration phase (solve/first_step.py).  Measured: 49 iterations in the first step (281 without),
-    234 in the loop (449 without; the one-run reference settings take 155)."""
+def test_pushing_slipping_first_step_restores_feasibility_in_one_go(slipping_default):
+    """Issue 18: the zero guess decides no pair (and misses the goal by π), so the first relaxed step's restoration
+    phase goes on until the infeasibility is down to a tenth (solve/first_step.py).  Measured: 113 iterations in
+    the first step (281 with Ipopt's own 0.9), 282 in the loop (449; the one-run reference settings take 155)."""
     iterations = slipping_default.info["mpcc"].trace["iterations"]
-    assert iterations.iloc[0] <= 100
-    assert iterations.sum() <= 300
+    assert iterations.iloc[0] <= 150
+    assert iterations.sum() <= 330
 
 
 @pytest.fixture(scope="module")

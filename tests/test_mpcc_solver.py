@@ -204,10 +204,10 @@ def test_max_time_stops_the_step_in_progress(ipopt):
 
     tr = prc.transcribe(PlanarPusherSlipping(), scheme="radau", ncp=1)
     # transformed beforehand, the set-up before the first step is 0.08 s; that step (δ = 1 from the initial
-    # guess, 281 iterations when it does not start in Ipopt's restoration phase: first_restoration=inf) needs
-    # 2.2 s of Ipopt CPU time, so 0.5 s cuts it
+    # guess, 281 iterations with Ipopt's own required_infeasibility_reduction: first_infeasibility_reduction=0.9)
+    # needs 2.2 s of Ipopt CPU time, so 0.5 s cuts it
     pe.TransformationFactory("robocop.complementarity").apply_to(tr.model, relaxation="scholtes")
-    out = solve_mpcc(tr.model, max_time=0.5, polish=False, first_restoration=float("inf"))
+    out = solve_mpcc(tr.model, max_time=0.5, polish=False, first_infeasibility_reduction=0.9)
     assert out.status == "time_limit", out.message
     assert list(out.trace["status"]) == ["time_limit"]  # the step in progress was cut, not finished
     assert "max_time" in out.message and "ran out in the step" in out.message

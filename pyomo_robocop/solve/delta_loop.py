@@ -88,7 +88,7 @@ def _relaxed_step(state: LoopState, delta: float) -> tuple[IpoptRun, Residual]:
             opts.setdefault(key, value)
         carry_multipliers(model)
     else:
-        cold, note = cold_options(model, state.record, config)
+        cold, note = cold_options(state.record, config)
         for key, value in cold.items():
             opts.setdefault(key, value)
         if note is not None and note not in state.notes:

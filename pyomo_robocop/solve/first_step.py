@@ -20,19 +20,18 @@ from the start point with δ ← min(100·δ, top of the range), at most ``first
 logged on ``pyomo_robocop.mpcc`` (INFO; DEBUG with ``progress=False``) and named in the result's message;
 a first step at the top of the range is not retried.
 
-**A start that says nothing** (``first_restoration``, default 1).  When δ0 is read from the start point, every
-pair is undecided there (a start of zeros) and a free variable's bounds or an active row are violated by more
-than ``first_restoration`` (in their own units: a final state held by its bounds counts), the guess carries
-neither contacts nor a trajectory, and the first step begins in Ipopt's feasibility restoration phase
-(``start_with_resto``), leaving it only once the infeasibility is down to a tenth
-(``required_infeasibility_reduction`` 0.1; Ipopt's 0.9 returns after a tenth's progress).  Without it Ipopt's
-filter line search crawls from such a start and calls restoration again and again: pushing with slipping from
-its zero guess took 281 iterations in its first step, 49 this way (the loop 449 → 234).  Only such starts:
-from guesses that decide pairs, or with δ0 given, restoration first cost more where it was measured (car
-parking 289 → 685 iterations, the block against the wall 96 → 157, a belt-drive solve failed); a start
-within the threshold keeps the plain step (Ipopt also refuses restoration at an almost feasible point).
-``first_restoration=float("inf")`` turns it off; options given for the step (``options``, ``step_options``)
-win.
+**A start that says nothing** (``first_infeasibility_reduction``, default 0.1).  When δ0 is read from the start
+point and every pair is undecided there (a start of zeros), the guess carries neither contacts nor, typically,
+a feasible trajectory; if Ipopt's first step then calls its feasibility restoration phase, that phase goes on
+until the infeasibility is down to this fraction (``required_infeasibility_reduction``; Ipopt's own 0.9 returns
+after a tenth's progress, and from such a start the filter line search then crawls and calls restoration again
+and again: pushing with slipping from its zero guess took 281 iterations in its first step, 113 this way, the
+loop 449 → 282).  A first step that never enters restoration runs exactly as before (the soft-wall pendulum,
+the cart-pole with friction, the FESD block), and so does every start that decides a pair or has δ0 given
+(there the same option made the block against the wall from rest 151 → 211).  Also measured and not taken:
+starting the step *in* restoration (``start_with_resto``) — pushing with slipping 234 iterations, but the
+cart-pole with friction 379 → 420, a FESD problem no longer certified.  ``0.9`` (Ipopt's own value) turns it
+off; options given for the step (``options``, ``step_options``) win.
 """
 
 from __future__ import annotations
@@ -40,7 +39,6 @@ from __future__ import annotations
 import logging
 import math
 
-import pyomo.environ as pe
 from pyomo.common.config import ConfigDict
 
 from pyomo_robocop.transform.complementarity import Relaxation, measure
@@ -49,8 +47,6 @@ logger = logging.getLogger("pyomo_robocop.mpcc")
 
 RETRY_FACTOR = 100.0  # a failed first step is retried at RETRY_FACTOR·δ
 AUTO_RULES = ("linear", "superlinear")
-# a cold first step from a start far from feasible (module docstring)
-RESTORATION_START = {"start_with_resto": "yes", "required_infeasibility_reduction": 0.1}
 
 
 def pair_ask(G: float, H: float, tol: float) -> float:
@@ -128,46 +124,17 @@ def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
     return looser
 
 
-def start_violation(model: pe.Block, limit: float = math.inf) -> float:
-    """The largest violation at the current point of a free variable's bounds (Ipopt moves the variable
-    inside, so the rows see the difference: a final state held by its bounds) or an active row's bounds
-    (rows that cannot be evaluated, e.g. with a variable without a value, are skipped); returns as soon as
-    one exceeds ``limit``."""
-    worst = 0.0
-    for var in model.component_data_objects(pe.Var, active=True, descend_into=True):
-        value = var.value
-        if value is not None and not var.fixed:
-            worst = max(worst, _outside(value, var.lb, var.ub))
-            if worst > limit:
-                return worst
-    for row in model.component_data_objects(pe.Constraint, active=True, descend_into=True):
-        body = pe.value(row.body, exception=False)
-        if body is not None and math.isfinite(body):
-            worst = max(worst, _outside(body, row.lb, row.ub))
-            if worst > limit:
-                return worst
-    return worst
-
-
-def _outside(value: float, lo: float | None, hi: float | None) -> float:
-    """How far ``value`` lies outside [lo, hi] (None: no bound), 0 inside."""
-    return max(0.0, 0.0 if lo is None else lo - value, 0.0 if hi is None else value - hi)
-
-
-def cold_options(model: pe.Block, record: Relaxation, config: ConfigDict) -> tuple[dict, str | None]:
-    """Ipopt options for a step without a solved point before it: :data:`RESTORATION_START` when δ0 is read
-    from a start point that decides no pair and violates a bound or row by more than ``first_restoration``
-    (module docstring), with a sentence saying so; else none."""
-    limit = config.first_restoration
-    if math.isinf(limit) or not _automatic(config):
+def cold_options(record: Relaxation, config: ConfigDict) -> tuple[dict, str | None]:
+    """Ipopt options for a step without a solved point before it: Ipopt's ``required_infeasibility_reduction``
+    = ``first_infeasibility_reduction`` when δ0 is read from a start point that decides no pair (module
+    docstring), with a sentence saying so; else none."""
+    if not _automatic(config):
         return {}, None
     asks = pair_asks(record, config)
     if not asks or not all(math.isinf(a) for a in asks):
         return {}, None
-    worst = start_violation(model, limit)
-    if worst <= limit:
-        return {}, None
-    return dict(RESTORATION_START), (
-        f"the start point decides no pair and violates a bound or row by {worst:.3g} > first_restoration = "
-        f"{limit:.3g}: the first step starts in Ipopt's restoration phase"
+    reduction = config.first_infeasibility_reduction
+    return {"required_infeasibility_reduction": reduction}, (
+        f"the start point decides none of the {len(asks)} pairs: a restoration phase of the first step goes on "
+        f"until the infeasibility is down to {reduction:.3g} of where it began"
     )

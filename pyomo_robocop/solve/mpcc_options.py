@@ -97,7 +97,7 @@ def _number(name: str, accept: Callable[[float], bool], what: str) -> Callable[[
 _positive_finite = _number("positive_finite", lambda x: math.isfinite(x) and x > 0, "a finite number > 0")
 _non_negative_finite = _number("non_negative_finite", lambda x: math.isfinite(x) and x >= 0, "finite and >= 0")
 _open_unit = _number("open_unit_interval", lambda x: 0 < x < 1, "in (0, 1)")
-_non_negative = _number("non_negative", lambda x: x >= 0, ">= 0 (inf: never)")
+_below_one = _number("unit_interval_below_one", lambda x: 0 <= x < 1, "in [0, 1)")
 _above_one = _number("above_one", lambda x: math.isfinite(x) and x > 1, "a finite number > 1")
 
 
@@ -165,11 +165,11 @@ def _declare_delta(config: ConfigDict) -> None:
     add("delta0_range", ConfigValue((1e-4, 1.0), _delta_range, "(low, high): where the automatic δ0 is clipped"))
     add("first_retries", ConfigValue(2, NonNegativeInt, "retries of a failed first step at 100·δ (≤ high)"))
     add(
-        "first_restoration",
+        "first_infeasibility_reduction",
         ConfigValue(
-            1.0,
-            _non_negative,
-            "automatic δ0, no pair decided, a bound or row violated by more: start in Ipopt's restoration",
+            0.1,
+            _below_one,
+            "δ0 from a start deciding no pair: the first step's restoration ends at this fraction (0.9: Ipopt's)",
         ),
     )
     add("delta_min", ConfigValue(1e-16, _non_negative_finite, "δ floor"))
