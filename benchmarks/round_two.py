@@ -57,14 +57,18 @@ n=5" "chain n=20" arm``, quiet machine, load 0.9, 3 rounds; these rows replace t
 * re-solve live 1.14× (files 2.91×): not met; the pushing δ loop 2.58× the one-run reference (4.72 vs 1.67 s,
   449 vs 155 iterations): not met.
 
-Measured again (2026-12-18, session 11, ``--parts delta --repeats 5``, load 2.5-2.7; these rows replace the
-delta rows in ``round_two.csv``): after the first step from a start that says nothing begins in Ipopt's
-restoration phase (``solve/first_step.py``, ``first_restoration``), the pushing δ loop takes 234 iterations
-(first step 49; before 449, first step 281) and 1.54× the one-run reference's time (3.44 vs 2.34 s; 1.60× wall
-and 1.61× CPU in ``benchmarks/first_restoration.py`` at load 1.7-3.7): not met.  What remains is 79 iterations
-more than the reference (later steps of ~20 iterations each: Ipopt's warm-start push of the relaxed rows'
-slacks, 1e-2, exceeds δ below 1e-2) and the loop's fixed costs (the polishing solve's ``.nl`` write 0.13-0.43
-s, ~20-30 ms per later step).
+Measured again (2026-12-18, session 11, ``--parts delta --repeats 5``, load 1.4-2.9; these rows replace the
+delta rows in ``round_two.csv``): after a first step from a start that decides no pair lets Ipopt's restoration
+phase go on until the infeasibility is down to a tenth (``solve/first_step.py``,
+``first_infeasibility_reduction``), the pushing δ loop takes 282 iterations (first step 113; before 449, first
+step 281) and 1.77× the one-run reference's time (3.71 vs 2.14 s; ``benchmarks/first_restoration.py``: 1.72×
+wall, 1.92× CPU at load 3, before 2.99× / 2.88×): not met.  What remains: 127 iterations more than the
+reference — the later steps take ~20 each, mostly spent undoing Ipopt's warm-start push of the relaxed rows'
+slacks (1e-2·max(1, |δ|), above δ itself below 1e-2; pushing them by 1e-9 takes the loop to 228 iterations but
+lengthens the collision examples', so it is not the default) — and the loop's fixed costs (the polishing solve's
+``.nl`` write 0.13-0.43 s, ~20-30 ms per later step).  Starting the first step in restoration as well
+(``start_with_resto``) gave 234 iterations and 1.54-1.61×, but made the cart-pole with friction slower and left a
+FESD problem uncertified.
 """
 
 from __future__ import annotations
