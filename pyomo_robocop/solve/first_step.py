@@ -19,6 +19,19 @@ former default δ0 = 1; a consistent guess (every pair strictly complementary, e
 from the start point with δ ← min(100·δ, top of the range), at most ``first_retries`` times (default 2), each
 logged on ``pyomo_robocop.mpcc`` (INFO; DEBUG with ``progress=False``) and named in the result's message;
 a first step at the top of the range is not retried.
+
+**A start that says nothing** (``first_infeasibility_reduction``, default 0.1).  When δ0 is read from the start
+point and every pair is undecided there (a start of zeros), the guess carries neither contacts nor, typically,
+a feasible trajectory; if Ipopt's first step then calls its feasibility restoration phase, that phase goes on
+until the infeasibility is down to this fraction (``required_infeasibility_reduction``; Ipopt's own 0.9 returns
+after a tenth's progress, and from such a start the filter line search then crawls and calls restoration again
+and again: pushing with slipping from its zero guess took 281 iterations in its first step, 113 this way, the
+loop 449 → 282).  A first step that never enters restoration runs exactly as before (the soft-wall pendulum,
+the cart-pole with friction, the FESD block), and so does every start that decides a pair or has δ0 given
+(there the same option made the block against the wall from rest 151 → 211).  Also measured and not taken:
+starting the step *in* restoration (``start_with_resto``) — pushing with slipping 234 iterations, but the
+cart-pole with friction 379 → 420, a FESD problem no longer certified.  ``0.9`` (Ipopt's own value) turns it
+off; options given for the step (``options``, ``step_options``) win.
 """
 
 from __future__ import annotations
@@ -49,14 +62,20 @@ def pair_ask(G: float, H: float, tol: float) -> float:
     return max(G * H, 0.0)
 
 
-def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
-    """δ0 from the start point (module docstring) and one sentence saying how it was chosen."""
-    lo, hi = config.delta0_range
+def pair_asks(record: Relaxation, config: ConfigDict) -> list[float]:
+    """Every pair's ask (:func:`pair_ask`) at the current point, in the record's order."""
     asks = []
     for pair, (_, G, H, _, _) in zip(record.measured, measure(record).per_pair):  # per_pair: same order
         if pair.kind == "mcp" and not math.isnan(G):  # boxed v ⊥ g: v's distance to its nearer bound against g
             G = min(abs(G - pair.lo), abs(pair.hi - G))
         asks.append(pair_ask(G, H, config.biactive_tol))
+    return asks
+
+
+def auto_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
+    """δ0 from the start point (module docstring) and one sentence saying how it was chosen."""
+    lo, hi = config.delta0_range
+    asks = pair_asks(record, config)
     if not asks:
         return hi, f"delta0 = {hi:.3g} (no pairs)"
     biactive = sum(math.isinf(a) for a in asks)
@@ -78,10 +97,15 @@ def start_delta(record: Relaxation, config: ConfigDict) -> tuple[float, str]:
     given = config.delta0
     if isinstance(given, float):
         return max(given, config.delta_min), f"delta0 = {given:.3g} (given)"
-    if config.rule in AUTO_RULES or callable(config.rule):
+    if _automatic(config):
         return auto_delta(record, config)
     delta = 0.1 if config.rule == "barrier" else 1.0
     return max(delta, config.delta_min), f"delta0 = {delta:.3g} (rule {config.rule})"
+
+
+def _automatic(config: ConfigDict) -> bool:
+    """Whether δ0 is read from the start point (``delta0`` None or "auto" with an automatic rule)."""
+    return not isinstance(config.delta0, float) and (config.rule in AUTO_RULES or callable(config.rule))
 
 
 def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
@@ -98,3 +122,19 @@ def retry_delta(delta: float, retries: int, config: ConfigDict) -> float | None:
         looser,
     )
     return looser
+
+
+def cold_options(record: Relaxation, config: ConfigDict) -> tuple[dict, str | None]:
+    """Ipopt options for a step without a solved point before it: Ipopt's ``required_infeasibility_reduction``
+    = ``first_infeasibility_reduction`` when δ0 is read from a start point that decides no pair (module
+    docstring), with a sentence saying so; else none."""
+    if not _automatic(config):
+        return {}, None
+    asks = pair_asks(record, config)
+    if not asks or not all(math.isinf(a) for a in asks):
+        return {}, None
+    reduction = config.first_infeasibility_reduction
+    return {"required_infeasibility_reduction": reduction}, (
+        f"the start point decides none of the {len(asks)} pairs: a restoration phase of the first step goes on "
+        f"until the infeasibility is down to {reduction:.3g} of where it began"
+    )
