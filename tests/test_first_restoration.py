@@ -34,6 +34,7 @@ def corner_on_a_line(x1: float, x2: float) -> pe.ConcreteModel:
         ((0.0, 0.0), {"first_infeasibility_reduction": 0.5}, 0.5),
         ((0.0, 0.0), {"delta0": 1.0}, None),  # δ0 given: the caller chose the first step
         ((0.0, 0.0), {"rule": "barrier"}, None),  # the barrier rules keep their own start
+        ((0.0, 0.0), {"warm_start": "primal"}, None),  # later steps from the point only (switched, FESD)
         ((1.0, 0.0), {}, None),  # the guess decides the pair
         ((0.5, 0.5), {}, None),  # both sides positive: the guess asks for its product
     ],

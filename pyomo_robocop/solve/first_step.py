@@ -31,7 +31,10 @@ the cart-pole with friction, the FESD block), and so does every start that decid
 (there the same option made the block against the wall from rest 151 → 211).  Also measured and not taken:
 starting the step *in* restoration (``start_with_resto``) — pushing with slipping 234 iterations, but the
 cart-pole with friction 379 → 420, a FESD problem no longer certified.  ``0.9`` (Ipopt's own value) turns it
-off; options given for the step (``options``, ``step_options``) win.
+off; options given for the step (``options``, ``step_options``) win.  Nor does it apply to a loop whose later
+steps start from the point only (``warm_start="primal"``, the switched-system and FESD models): there the motor
+with friction on Radau 2 + FESD took 705 iterations with it, 529 without (the first step 88 against 73, the
+next 366 against 205; the same J), and the cart-pole with friction and the motor on Radau 2 were unchanged.
 """
 
 from __future__ import annotations
@@ -128,7 +131,7 @@ def cold_options(record: Relaxation, config: ConfigDict) -> tuple[dict, str | No
     """Ipopt options for a step without a solved point before it: Ipopt's ``required_infeasibility_reduction``
     = ``first_infeasibility_reduction`` when δ0 is read from a start point that decides no pair (module
     docstring), with a sentence saying so; else none."""
-    if not _automatic(config):
+    if not _automatic(config) or config.warm_start == "primal":
         return {}, None
     asks = pair_asks(record, config)
     if not asks or not all(math.isinf(a) for a in asks):
