@@ -50,6 +50,15 @@ def _free_x1(m: pe.ConcreteModel) -> None:
     m.x[1].setub(None)
 
 
+def _next_step(models, delta, change) -> None:
+    """δ, the step's other change and the multipliers carried, on each of the twin models."""
+    for m in models:
+        get_relaxation(m).delta.set_value(delta)
+        if change is not None:
+            change(m)
+        carry_multipliers(m)
+
+
 # (δ, what else changes in the model, options, what the driver does)
 STEPS = [
     (1.0, None, BASE, "optimize"),
@@ -71,11 +80,7 @@ def test_each_request_is_the_solve_of_a_fresh_process(server, ipopt, tmp_path): 
     a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
     cache = NlCache(a, ipopt, get_relaxation(a))
     for k, (delta, change, options, _) in enumerate(STEPS):
-        for m in (a, b):
-            get_relaxation(m).delta.set_value(delta)
-            if change is not None:
-                change(m)
-            carry_multipliers(m)
+        _next_step((a, b), delta, change)
         live = cache.solve(options, env={"ROBOCOP_SERVER_TRACE": str(trace)})
         files = run_ipopt(b, options, ipopt)
         assert live.nl_write == ("full" if k == 0 else "live"), cache.last_reason
@@ -141,11 +146,7 @@ def test_mumps_keeps_its_analysis_for_one_structure_when_asked(server, ipopt):  
         (1e-5, _fix_x1, keep, True),  # another structure
     ]
     for k, (delta, change, options, analyses) in enumerate(steps):
-        for m in (a, b):
-            get_relaxation(m).delta.set_value(delta)
-            if change is not None:
-                change(m)
-            carry_multipliers(m)
+        _next_step((a, b), delta, change)
         live, files = cache.solve(options), run_ipopt(b, options, ipopt)
         assert live.nl_write == ("full" if k == 0 else "live"), cache.last_reason
         assert live.status == files.status == "optimal", f"step {k}"
