@@ -84,7 +84,7 @@ def load_values(variables: list, values: list) -> None:
             var.set_value(value, skip_validation=True)
         return
     deque(map(setattr, variables, repeat("_value"), values), 0)
-    deque(map(setattr, variables, repeat("_stale", len(variables)), repeat(StaleFlagManager.get_flag(0))), 0)
+    deque(map(setattr, variables, repeat("_stale"), repeat(StaleFlagManager.get_flag(0))), 0)
 
 
 def var_values(items: list) -> list | None:

@@ -54,6 +54,11 @@ def run_outer_loop(state: LoopState) -> None:
     state.notes.append(how)
     if config.progress is not False:
         logger.debug("%s", how)
+    # the first step and its retries start from this point: its options are read here, once
+    state.cold, note = cold_options(state.record, config)
+    if note is not None:
+        state.notes.append(note)
+        logger.debug("%s", note)
     backoffs = 0
     while True:
         if state.step >= config.max_outer:
@@ -97,12 +102,8 @@ def _relaxed_step(state: LoopState, delta: float) -> tuple[IpoptRun, Residual]:
         if not primal:
             carry_multipliers(model)
     else:
-        cold, note = cold_options(state.record, config)
-        for key, value in cold.items():
+        for key, value in state.cold.items():
             opts.setdefault(key, value)
-        if note is not None and note not in state.notes:
-            state.notes.append(note)
-            logger.debug("%s", note)
     t0 = time.perf_counter()
     run = run_step(model, opts, state.exe, state.cache, time_limit=state.remaining())
     state.last_run = run

@@ -58,6 +58,7 @@ class LoopState:
     status: str = ""
     message: str = ""
     delta_path: Any = None
+    cold: dict[str, Any] = field(default_factory=dict)  # Ipopt options of a step with no solved point before it
     notes: list[str] = field(default_factory=list)  # how δ0 was chosen, retried first steps
     retries: int = 0  # retries of a failed first step (solve/first_step.py)
 

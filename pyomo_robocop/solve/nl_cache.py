@@ -249,8 +249,12 @@ class NlCache:
             c["tail"],
         ]
 
+    def _values(self) -> list:
+        """The cached file's variables' current values (None where unset), in the file's order."""
+        return var_values(self._cached["variables"]) or [v.value for v in self._cached["variables"]]
+
     def _x_segment(self) -> str:
-        values = var_values(self._cached["variables"]) or [v.value for v in self._cached["variables"]]
+        values = self._values()
         lines = [
             f"{i} {val if val.__class__ in _INT_FLOAT else float(val)!s}\n"
             for i, val in enumerate(values)
@@ -382,7 +386,7 @@ class NlCache:
                 self.last_write = "live"
             else:
                 self._start_server(server, child)
-            values = var_values(self._cached["variables"]) or [v.value for v in self._cached["variables"]]
+            values = self._values()
             x0, bounds, starts = self._value_arrays(values)
         except Changed as why:
             self.last_reason = f"not solved live: {why}"

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import compress
+from operator import not_
 from typing import Any
 
 import numpy as np
@@ -50,7 +52,7 @@ WARM_RESOLVE = {**WARM_START, "mu_init": 1e-6}
 KEEP_ANALYSIS = {"mumps_keep_analysis": "yes"}
 
 
-def resolve_options(exe: IpoptExecutable) -> dict[str, str]:
+def resolve_options(exe: IpoptExecutable) -> dict[str, Any]:
     """The Ipopt options of a warm re-solve on ``exe``: :data:`WARM_RESOLVE`, and :data:`KEEP_ANALYSIS` when
     ``exe`` documents that option (an Ipopt without the package's patch does not)."""
     catalogue = option_catalogue(exe) or {}
@@ -133,8 +135,7 @@ def carry_multipliers(model: pe.Block) -> None:
     dual = model.component("dual")
     keys = list(dual.keys())
     if all(issubclass(cls, ConstraintData) for cls in set(map(type, keys))):
-        kept = rows_in_model(keys)
-        stale = [] if all(kept) else [c for c, on in zip(keys, kept) if not on]
+        stale = list(compress(keys, map(not_, rows_in_model(keys))))
     else:
         stale = [c for c in keys if not _in_model(c)]
     for c in stale:
