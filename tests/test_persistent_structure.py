@@ -79,6 +79,7 @@ def test_each_request_is_the_solve_of_a_fresh_process(server, ipopt, tmp_path): 
     trace = tmp_path / "trace"
     a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
     cache = NlCache(a, ipopt, get_relaxation(a))
+    cache.speculate = False  # the trace lists every request: a guessed one dropped (test_live_guess) adds one
     for k, (delta, change, options, _) in enumerate(STEPS):
         _next_step((a, b), delta, change)
         live = cache.solve(options, env={"ROBOCOP_SERVER_TRACE": str(trace)})
@@ -97,6 +98,7 @@ def test_an_invalid_option_between_solves_leaves_the_next_one_fresh(server, ipop
     trace = tmp_path / "trace"
     a, b = _relaxed("qpec2_large"), _relaxed("qpec2_large")
     cache = NlCache(a, ipopt, get_relaxation(a))
+    cache.speculate = False  # the trace lists every request: a guessed one dropped (test_live_guess) adds one
     env = {"ROBOCOP_SERVER_TRACE": str(trace)}
     cache.solve(BASE, env=env)
     run_ipopt(b, BASE, ipopt)

@@ -104,17 +104,22 @@ class Result:
         iterations: int | None,
         timing: dict[str, float],
         info: dict[str, Any] | None = None,
+        read: Any = None,
     ) -> Result:
         """Read the trajectories out of a solved :class:`~pyomo_robocop.model.transcription.Transcription`.
 
         The values are taken now (the model may be solved again later); the DataFrames are made from them the
         first time they are read (:class:`Deferred`), so a re-solve whose caller reads one control pays for
-        neither pandas nor the frames it does not read."""
+        neither pandas nor the frames it does not read.  ``read``: a function giving the values of a list of
+        variables, when they are not the model's (a solve that kept its point out of the model)."""
         b, s = tr.block, tr.sizes
         names = getattr(tr.data, "names", None) or {k: [f"{k}{i}" for i in range(n)] for k, n in _sizes(s)}
         layout = _layout(tr)
-        values = {kind: _values(columns, width) for kind, (columns, width) in layout["columns"].items()}
-        params = np.array([pe.value(b.p[i]) for i in range(s.n_p)], dtype=float)
+        values = {kind: _values(columns, width, read) for kind, (columns, width) in layout["columns"].items()}
+        if read is None:
+            params = np.array([pe.value(b.p[i]) for i in range(s.n_p)], dtype=float)
+        else:
+            params = np.array(read([b.p[i] for i in range(s.n_p)]), dtype=float)
         at_colloc = layout["at_colloc"]
         algebraic = Deferred(_frame, values["y"], at_colloc, names["y"])
         info = dict(info or {})
@@ -257,11 +262,11 @@ def _layout(tr: Any) -> dict[str, Any]:
     return layout
 
 
-def _values(columns: list[list], width: int) -> np.ndarray:
+def _values(columns: list[list], width: int, read: Any = None) -> np.ndarray:
     """The values of ``columns`` (one list of variables or expressions per point) as a (points, width) array,
-    NaN where a value is unset or undefined."""
+    NaN where a value is unset or undefined; ``read`` gives a list's values instead of the model."""
     items = list(chain.from_iterable(columns))
-    flat = var_values(items)
+    flat = var_values(items) if read is None else read(items)
     if flat is None:
         flat = [_value(v) for v in items]
     return np.array(flat, dtype=float).reshape(len(columns), width)

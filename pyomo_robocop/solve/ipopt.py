@@ -49,6 +49,7 @@ _EXIT_STATUS = (
 _EVALUATION_ERROR = re.compile(
     r"^Error in an AMPL evaluation.*$|^Error evaluating .*$|can't evaluate .*$", re.MULTILINE
 )
+_EVALUATION_TEXTS = ("Error in an AMPL evaluation", "Error evaluating ", "can't evaluate ")
 
 
 class ModelNotReadyError(RobocopError, ValueError):
@@ -110,6 +111,8 @@ class IpoptRun:
     files: str = ""
     # the live route's multipliers in the model's own order (pyomo_robocop.solve.live.ModelOrder), else None
     multipliers: Any = field(default=None, repr=False)
+    # the live route's point when it was kept out of the model (pyomo_robocop.solve.live.HeldPoint), else None
+    held: Any = field(default=None, repr=False)
 
     @property
     def success(self) -> bool:
@@ -416,7 +419,9 @@ def _iterations(log: str) -> int | None:
 def note_evaluation_errors(run: IpoptRun, model: pe.Block, evaluate_objective: bool) -> None:
     """Say in the message when the executable could not evaluate a function during the run, and evaluate the
     objective at the returned point: if it is undefined there, a converged status becomes ``error``."""
-    errors = _EVALUATION_ERROR.findall(run.log)
+    log = run.log
+    # (the expression's three literal starts first: a substring search is ~10x cheaper than the scan)
+    errors = _EVALUATION_ERROR.findall(log) if any(text in log for text in _EVALUATION_TEXTS) else []
     if errors:
         run.message += f" (after {len(errors)} evaluation error(s) in the run, e.g. {errors[0].strip()!r})"
     if not (evaluate_objective and run.point_loaded):

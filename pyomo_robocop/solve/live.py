@@ -47,12 +47,15 @@ def run_from_reply(
     order: ModelOrder | None = None,
     sense: int | None = None,
     starts: LiveStarts | None = None,
+    hold: dict | None = None,
 ) -> IpoptRun:
     """The :class:`IpoptRun` of one live solve; the point and suffixes are loaded into ``model``; with
     ``order``, ``run.multipliers`` holds ((variables, rows), dual, zL, zU) in the model's order.  ``sense``:
     that of the file's objective (None without one); with ``evaluate_objective`` the run's objective is the
     value Ipopt computed at the returned point (:func:`reply_objective`), not evaluated again in Python.
-    ``starts``: the cached file's :class:`LiveStarts`, told what was loaded."""
+    ``starts``: the cached file's :class:`LiveStarts`, told what was loaded.  ``hold``: the file's places
+    (component id → (kind, index)) to keep the point out of the model instead: ``run.held`` is then its
+    :class:`HeldPoint` (and ``point_loaded`` False)."""
     timing = {"process": reply.seconds}
     log = reply.log
     if reply.timed_out:
@@ -72,16 +75,44 @@ def run_from_reply(
         run.message = f"Ipopt printed 'EXIT: {message}' but returned no point"
         return run
     if reply.solver_return in POINT_LOADED:
-        suffixes = load_point(model, reply, variables, rows)
-        run.point_loaded = True
-        if starts is not None:
-            starts.remember(suffixes, reply)
-        if order is not None and "dual" in suffixes:
+        if hold is not None:
+            run.held = HeldPoint(reply, hold)
+            duals = isinstance(model.component("dual"), pe.Suffix)
+        else:
+            suffixes = load_point(model, reply, variables, rows)
+            run.point_loaded = True
+            if starts is not None:
+                starts.remember(suffixes, reply)
+            duals = "dual" in suffixes
+        if order is not None and duals:
             run.multipliers = (order.counts, *order.multipliers(reply))
     note_evaluation_errors(run, model, False)
-    if evaluate_objective and run.point_loaded and sense is not None:
+    if evaluate_objective and (run.point_loaded or run.held is not None) and sense is not None:
         reply_objective(run, reply, sense)
     return run
+
+
+class HeldPoint:
+    """A live solve's point kept out of the model (a re-solve with ``load_solutions=False``): ``reply`` the
+    driver's answer, ``place`` the cached file's component id → (kind, index in the file)."""
+
+    def __init__(self, reply: ServerReply, place: dict):
+        self.reply, self.place = reply, place
+
+    def values(self, items: list) -> list:
+        """The values of ``items`` at this point, as :func:`~pyomo_robocop._pyomo_compat.var_values` reads the
+        model's (a variable not in the file: its own value).  Raises ``LookupError`` for an item that is not a
+        variable (an expression's value needs the point in the model)."""
+        x, place, out = self.reply.x, self.place, []
+        for item in items:
+            hit = place.get(id(item))
+            if hit is not None and hit[0] == 0:
+                out.append(float(x[hit[1]]))
+            elif getattr(item, "is_variable_type", None) is not None and item.is_variable_type():
+                out.append(item.value)
+            else:
+                raise LookupError(f"{item} is an expression")
+        return out
 
 
 def reply_objective(run: IpoptRun, reply: ServerReply, sense: int) -> None:

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import Counter
 from functools import lru_cache, partial
 from typing import Any
 
@@ -61,27 +62,24 @@ from pyomo_robocop._pyomo_compat import (
     var_values,
 )
 from pyomo_robocop.solve.executable import IpoptExecutable, find_ipopt
-from pyomo_robocop.solve.ipopt import IpoptRun, StartPoint, child_environment, run_ipopt
+from pyomo_robocop.solve.ipopt import IpoptRun, run_ipopt
 from pyomo_robocop.solve.live import (
     LiveStarts,
     ModelOrder,
-    bound_arrays,
     merge_suffixes,
-    run_from_reply,
-    start_array,
 )
+from pyomo_robocop.solve.live_guess import LiveGuess
+from pyomo_robocop.solve.live_route import LiveRoute
 from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_bounds, skip_lines
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
-from pyomo_robocop.solve.options import options_file_text
-from pyomo_robocop.solve.server import IpoptServer, find_server
-from pyomo_robocop.solve.server_pool import POOL, structure_key
+from pyomo_robocop.solve.server import IpoptServer
 
 LOGGER = logging.getLogger("pyomo_robocop.solve.nl_cache")
 _INT_FLOAT = (int, float)
 _HEADER_LINES = 10  # the fixed header of a text ("g") .nl file
 
 
-class NlCache:
+class NlCache(LiveRoute):
     """One ``.nl`` file for a sequence of solves of ``model`` that differ only in values (module docstring).
 
     ``executable`` the ipopt to run (default :func:`find_ipopt`); ``relaxation`` the model's
@@ -121,6 +119,11 @@ class NlCache:
             self._bound_rows = list(relax.values()) if relax is not None else []
             self._value_params = {id(relaxation.delta)}
         self._cached: dict[str, Any] | None = None
+        self._guess: LiveGuess | None = None
+        self._noted: dict[int, Any] = {}
+        self.hold, self.held = False, None
+        self.speculate = True  # guess a live request and check it while ipopt solves (live_guess)
+        self.speculation: Counter[str] = Counter()  # guessed requests "used", and "missed" (sent again)
         self.last_write = ""
         self.last_reason = "first solve"
 
@@ -134,6 +137,7 @@ class NlCache:
         """:meth:`write`, as an NL source of :func:`~pyomo_robocop.solve.ipopt.run_ipopt`: returns the
         :class:`~pyomo_robocop.solve.nl_source.NlFile` (symbol map, variables, libraries, how, seconds)."""
         start = time.perf_counter()
+        self.load_held(carry=True)  # (a point a live solve kept out of the model, as its warm start)
         pieces = None
         if self._cached is not None:
             try:
@@ -363,128 +367,6 @@ class NlCache:
             "mutable Param values": params,
             "named expressions": expressions,
         }
-
-    # -- the persistent route (module pyomo_robocop.solve.live) -------------------------------------------
-    def solve_live(
-        self,
-        options: dict[str, str],
-        exe: IpoptExecutable,
-        time_limit: float | None,
-        env: dict[str, str | None] | None,
-        evaluate_objective: bool,
-    ) -> IpoptRun | None:
-        """One solve by the live ipopt process of this file, for :func:`~pyomo_robocop.solve.ipopt.run_ipopt`
-        (its checked ``options``); None when it must go through files (no persistent driver beside ``exe``, a
-        file the cache cannot keep, an export suffix the driver does not take)."""
-        server = find_server(exe) if self.live else None
-        if server is None:
-            return None
-        start = time.perf_counter()
-        child = child_environment(env, NlFile(None, [], [], ""), [])
-        try:
-            if self._live_current(server, child):
-                self.last_write = "live"
-            else:
-                self._start_server(server, child)
-            values = self._values()
-            x0, bounds, starts = self._value_arrays(values)
-        except Changed as why:
-            self.last_reason = f"not solved live: {why}"
-            self.close()
-            return None
-        c = self._cached
-        begin = StartPoint(c["variables"], values)
-        prepared = time.perf_counter() - start
-        live = self._server
-        reply = live.solve(options_file_text(options), x0, bounds, starts, time_limit)
-        if reply.died and not live.replies:  # a driver that cannot run here: files from now on
-            LOGGER.warning(
-                "the persistent driver %s ended before its first reply (%s); using files", server, reply.died
-            )
-            self.live = False
-            self.close()
-            return None
-        objectives = c["fingerprint"]["active objectives"]  # current: the fingerprint was checked above
-        run = run_from_reply(
-            self.model, reply, c["variables"], c["rows"], exe.path, time_limit, evaluate_objective, self._order,
-            objectives[0][2] if objectives else None, c["starts"],
-        )  # fmt: skip
-        run.start, run.nl_write = begin, self.last_write
-        run.timing["nl_write"] = prepared
-        run.timing["solve_total"] = time.perf_counter() - start
-        return run
-
-    def _live_current(self, server: str, child: dict[str, str]) -> bool:
-        """Whether the live process holds this model's current file (only values changed since)."""
-        if self._server is None or self._cached is None or self._server.server != server:
-            return False
-        if self._server_env != child:
-            self.last_reason = "the environment of the ipopt process changed"
-            return False
-        now, then = self._fingerprint(), self._cached["fingerprint"]
-        changed = [part for part in now if now[part] != then[part]]
-        if changed:
-            self.last_reason = f"changed since the cached write: {', '.join(changed)}"
-        return not changed
-
-    def _start_server(self, server: str, child: dict[str, str]) -> None:
-        """Write the file in full and start a live process on it (ending the one before)."""
-        self.close()
-        live = IpoptServer(server, child)
-        try:
-            self._full_write(live.nl_path)
-            self.last_write = "full"
-            if self._cached is None:
-                raise Changed(self.last_reason)
-        except BaseException:
-            live.close()
-            raise
-        if self.share:  # an idle process that read a file of this structure, if there is one
-            c = self._cached
-            self._key = structure_key(server, child, (c["head"], c["expressions"], c["tail"]))
-            pooled = POOL.take(self._key)
-            if pooled is not None:
-                live.close()
-                live = pooled
-        live.n, live.m = len(self._cached["variables"]), len(self._cached["rows"])
-        m = self.model
-        self._order = ModelOrder(
-            self._model_vars,  # listed by this write's fingerprint
-            list(m.component_data_objects(pe.Constraint, active=True, descend_into=True)),
-            self._cached["variables"],
-            self._cached["rows"],
-        )
-        self._server, self._server_env = live, child
-
-    def _value_arrays(self, values: list) -> tuple[np.ndarray, tuple, tuple]:
-        """The values the file route writes into the ``x``, ``b``, ``r``, ``d`` and ``S`` segments, as arrays:
-        (x0, (xl, xu, gl, gu), (row duals, zL, zU)) — NaN for a missing start, ±inf for a missing bound, a
-        missing bound multiplier 0 (as ASL fills a suffix), a start not given at all None.  ``values``: the
-        variables' current values in the file's order."""
-        c = self._cached
-        variables = c["variables"]
-        x0 = start_array(values)
-        xl, xu = bound_arrays(*var_bound_lists(variables))
-        gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()
-        if c["bound_rows"]:
-            # the writer's visitor only for rows whose body is not a sum (BoundRow)
-            visitor = self._visitor() if any(row.terms is None for row in c["bound_rows"]) else None
-            for row in c["bound_rows"]:
-                kind, gl[row.index], gu[row.index] = row.bounds_now(visitor)
-                if kind != c["r_lines"][row.index][0]:
-                    raise Changed(f"the bound type of {row.con.name} changed")
-        starts = c["starts"].arrays(self._export_suffix_lists(), self._place)
-        return x0, (xl, xu, gl, gu), starts
-
-    def close(self) -> None:
-        """End the live ipopt process, if any (the next solve starts a new one); with ``share``, a process
-        that still runs goes back to the pool instead."""
-        if self._server is not None:
-            if self.share and self._key is not None and self._server.alive:
-                POOL.give(self._key, self._server)
-            else:
-                self._server.close()
-            self._server, self._server_env, self._key = None, None, None
 
     # -- solving ------------------------------------------------------------------------------------------
     def solve(

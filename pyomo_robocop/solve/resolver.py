@@ -94,7 +94,8 @@ class Resolver:
 
     @property
     def model(self) -> Any:
-        """The Pyomo model (the same object for every solve)."""
+        """The Pyomo model (the same object for every solve; after a ``load_solutions=False`` solve it holds the
+        last solution loaded, :meth:`load_solution`)."""
         return self.transcription.model
 
     # -- values -----------------------------------------------------------------------------------------
@@ -120,6 +121,7 @@ class Resolver:
             self._initial[i].setlb(value)
             self._initial[i].setub(value)
             self._initial[i].set_value(value, skip_validation=True)
+        self._noted([self._initial[i] for i in values])
 
     def set_parameter(self, name: str, value: float) -> None:
         """Hold the parameter ``name`` at ``value`` (its bounds lb = ub = value)."""
@@ -142,6 +144,13 @@ class Resolver:
             var.setub(None if math.isinf(hi) else hi)
             if var.value is not None and not lo <= var.value <= hi:  # a start inside the new bounds
                 var.set_value(min(max(var.value, lo), hi), skip_validation=True)
+        self._noted(variables)
+
+    def _noted(self, variables: list) -> None:
+        """Tell the live route which bounds changed (its next request is then sent at once and checked while
+        ipopt solves, :mod:`~pyomo_robocop.solve.live_guess`)."""
+        if self._cache is not None:
+            self._cache.note_bounds(variables)
 
     def _find(self, name: str) -> tuple[str, int]:
         for kind in ("u", "y", "p"):
@@ -156,17 +165,36 @@ class Resolver:
         raise ProblemError(f"{name!r} is not a control, algebraic variable or parameter ({', '.join(known)})")
 
     # -- solving ----------------------------------------------------------------------------------------
-    def solve(self, *, initial_guess: Result | None = None, time_limit: float | None = None) -> Result:
+    def solve(
+        self,
+        *,
+        initial_guess: Result | None = None,
+        time_limit: float | None = None,
+        load_solutions: bool = True,
+    ) -> Result:
         """Solve from the last solution (the first solve: from the transcription's guess), or from
         ``initial_guess`` (a Result on any grid, :func:`~pyomo_robocop.solve.initial_guess.guess_from_result`).
         Returns the :class:`Result`; ``res.info["nl_write"]`` says how its ``.nl`` was made, ``res.timing`` holds
-        the transcription's build time only for the first solve."""
+        the transcription's build time only for the first solve.
+
+        ``load_solutions=False`` (as Pyomo's ``solve(..., load_solutions=False)``): the solution is not written
+        into the model — the Result holds it, and the next solve starts from it — which saves a re-solve the
+        passes over the model's values and multiplier suffixes (an MPC loop that reads only its Results);
+        :meth:`load_solution` writes it.  Between such solves the model keeps the last solution loaded, and
+        values set in it directly are not a start (use ``initial_guess``).  It applies to problems without
+        pairs solved by the live process (else the solution is loaded: ``res.info["loaded"]`` says which)."""
         tr = self.transcription
         warm = self.solves > 0
+        if self.pairs and not load_solutions:
+            raise ProblemError("Resolver.solve: load_solutions=False is for problems without pairs")
+        holding = self._cache is not None and self._cache.held is not None
+        if initial_guess is not None or (holding and load_solutions):
+            self.load_solution()
+            holding = False
         if initial_guess is not None:
             warm = guess_from_result(tr, initial_guess)
             self._keep_initial_state()
-        elif warm and not self.pairs:  # the δ loop warm-starts its own steps
+        elif warm and not self.pairs and not holding:  # the δ loop warm-starts its own steps
             carry_multipliers(tr.model)
         if self.pairs:
             if time_limit is not None:
@@ -183,7 +211,11 @@ class Resolver:
             self.nl_writes.update(str(w) for w in writes)
         else:
             options = {**resolve_options(self.executable), **self.options} if warm else self.options
-            result = solve(tr, options, self.executable, time_limit=time_limit, nl_source=self._cache)
+            self._cache.hold = not load_solutions
+            try:
+                result = solve(tr, options, self.executable, time_limit=time_limit, nl_source=self._cache)
+            finally:
+                self._cache.hold = False
             self.nl_writes[result.info["nl_write"]] += 1
         if self.solves:  # the model was built once, before the first solve: its build time is not this one's
             for phase in tr.timing:
@@ -191,6 +223,12 @@ class Resolver:
         self.solves += 1
         self.last = result
         return result
+
+    def load_solution(self) -> None:
+        """Write the solution a ``load_solutions=False`` solve kept into the model (values and multipliers, as
+        a loading solve writes them); nothing when the model holds the last solution already."""
+        if self._cache is not None:
+            self._cache.load_held()
 
     def _keep_initial_state(self) -> None:
         """A guess from a result does not move the initial state: it stays at its bounds."""

@@ -32,6 +32,7 @@ import tempfile
 import threading
 import time
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -191,12 +192,16 @@ class IpoptServer:
         bounds: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         starts: tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None] = (None, None, None),
         time_limit: float | None = None,
+        during: Callable[[], None] | None = None,
     ) -> ServerReply:
         """Solve with these values: ``x0`` (n; NaN: no value), ``bounds`` = (xl, xu, gl, gu) with ±inf for
-        none, ``starts`` = (row duals (m), zL (n), zU (n)), each None when not given."""
+        none, ``starts`` = (row duals (m), zL (n), zU (n)), each None when not given.  ``during`` is called
+        once the request is sent, while ipopt solves (this process would only wait); an ``Exception`` it raises
+        is raised again after the reply was read, so the process is left ready for the next request."""
         if not self._finalizer.alive:
             raise RuntimeError("this IpoptServer was closed")
         request = self._request(options_text, x0, bounds, starts)
+        failure: Exception | None = None
         with self._lock:
             begin = time.perf_counter()
             if not self.alive:
@@ -212,6 +217,11 @@ class IpoptServer:
                         _write_all(proc.cmd_w, request)
                     except BrokenPipeError:  # and that one too: it cannot run
                         return self._failed(proc)
+                if during is not None:
+                    try:
+                        during()
+                    except Exception as err:  # noqa: BLE001 (raised again below, after the reply)
+                        failure = err
                 reply = self._read_reply(proc, time_limit, begin)
             except BaseException:  # an interrupt mid-solve leaves the child in an unknown state
                 self._drop(proc)
@@ -219,7 +229,9 @@ class IpoptServer:
             reply.seconds = time.perf_counter() - begin
             if not (reply.timed_out or reply.died):
                 self.replies += 1
-            return reply
+        if failure is not None:
+            raise failure
+        return reply
 
     # -- internals -----------------------------------------------------------------------------------------
     def _start(self) -> None:

@@ -58,8 +58,9 @@ def solve(
     )
     timing = {**tr.timing, **run.timing}
     info = {"executable": run.executable, "scheme": tr.scheme, "ncolloc": tr.ncolloc, "nl_write": run.nl_write}
+    info["loaded"] = run.point_loaded
     multipliers = None
-    if run.point_loaded and has_suffixes(tr.model):
+    if (run.point_loaded or run.held is not None) and has_suffixes(tr.model):
         if run.multipliers is not None:  # the live route read them from its reply, in the model's order
             counts, dual, zl, zu = run.multipliers
             multipliers = Multipliers(grid_key(tr, counts), dual, zl, zu)
@@ -70,6 +71,9 @@ def solve(
     if run.files:
         info["files"] = run.files
     status, message = run.status, run.message
+    if run.held is not None and (get_relaxation(tr.model) is not None or hasattr(tr, "annotate")):
+        nl_source.load_held()  # the residual and the mode sequence's annotation read the model
+        run.held, info["loaded"] = None, True
     if get_relaxation(tr.model) is not None:
         # a model relaxed by robocop.complementarity solves a relaxed problem: optimal only if the measured
         # residual of the original pairs is within tolerance (solve_ocp_mpcc tightens δ until it is)
@@ -81,6 +85,12 @@ def solve(
                 f"{message} (relaxed problem: complementarity residual {residual.value:.2e} > "
                 f"{RESIDUAL_TOL:.0e}; use solve_ocp_mpcc to tighten δ)"
             )
-    result = Result.from_transcription(tr, status, message, run.objective, run.iterations, timing, info)
+    read = None if run.held is None else run.held.values  # a live point kept out of the model (Resolver)
+    try:
+        result = Result.from_transcription(tr, status, message, run.objective, run.iterations, timing, info, read)
+    except LookupError:  # a trajectory value is an expression: the point goes into the model after all
+        nl_source.load_held()
+        info["loaded"] = True
+        result = Result.from_transcription(tr, status, message, run.objective, run.iterations, timing, info)
     # a mode-sequence transcription adds physical time, the mode index and the durations
     return tr.annotate(result) if hasattr(tr, "annotate") else result
