@@ -5,7 +5,9 @@ The loop is ``examples/cartpole_mpc.py``'s: MuJoCo's cart-pole, the 40-element h
 ``pyomo_robocop.testing.mpc_problems.cartpole_horizon`` (Radau K = 1, the reference's layout), one re-solve
 per 0.05 s sample, swing-up from hanging and balance for ``--duration`` s.  At every sample the *same* measured
 state goes to both tools, one after the other (the order alternates): ours is ``Resolver.set_initial_state`` +
-``solve()`` (warm start with multipliers, ``.nl`` values rewritten, a new ipopt process); CasADi's the same NLP
+``solve(load_solutions=False)`` (warm start with multipliers from the last solution, its values sent to the live
+ipopt process, the solution kept out of the Pyomo model: the loop reads the Result) and, as a second resolver in
+the same interleaving, ``solve()`` (the solution loaded into the model as well); CasADi's the same NLP
 built once by ``comparisons/harness.py``'s ``build_casadi`` (same bounds, guess, cost incl. the terminal term)
 and called with ``x0``, ``lam_x0``, ``lam_g0`` of its previous solution and the same Ipopt warm-start options.
 The plant follows our plan (the states are MuJoCo's).  Reports medians and 95th percentiles of the latency
@@ -67,85 +69,71 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=4.0)
     args = parser.parse_args()
     ocp = cartpole_horizon()
-    solver = ocp.solver(options=OPTIONS)
+    solvers = {"held": ocp.solver(options=OPTIONS), "loaded": cartpole_horizon().solver(options=OPTIONS)}
     cold, warm = casadi_side(ocp)
     plant = MujocoPlant(cartpole_mjcf(CartPole()), *cartpole_maps())
     x = plant.reset([0.0, 0.0, 0.0, 0.0])
-    first = solver.solve()
+    first = [s.solve() for s in solvers.values()][0]
     lbw, ubw = cold.lbw.copy(), cold.ubw.copy()
     sol = cold.solver(x0=cold.w0, lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0)
     rows, k, plan = [], 0, first
     start = time.perf_counter()
+    ways = ("held", "loaded", "casadi")
     while k * 0.05 < args.duration - 1e-9:
         if k:
             lbw[:4] = ubw[:4] = x
-            sides = ("ours", "casadi") if k % 2 else ("casadi", "ours")
-            for side in sides:
+            out = {}
+            for side in ways[k % 3 :] + ways[: k % 3]:
                 t0 = time.perf_counter()
-                if side == "ours":
-                    solver.set_initial_state(x)
-                    plan = solver.solve()
-                    ours = (time.perf_counter() - t0, plan.iterations, plan.objective, plan.status)
+                if side != "casadi":
+                    solvers[side].set_initial_state(x)
+                    res = solvers[side].solve(load_solutions=side == "loaded")
+                    out[side] = (time.perf_counter() - t0, res.iterations, res.objective, res.status)
+                    plan = res if side == "held" else plan
                 else:
                     sol = warm.solver(
                         x0=sol["x"], lam_x0=sol["lam_x"], lam_g0=sol["lam_g"], lbx=lbw, ubx=ubw, lbg=0.0, ubg=0.0
                     )
                     stats = warm.solver.stats()
-                    theirs = (
-                        time.perf_counter() - t0,
-                        stats["iter_count"],
-                        float(sol["f"]),
-                        stats["return_status"],
-                    )
-            rows.append((k * 0.05, *ours, *theirs))
+                    seconds = time.perf_counter() - t0
+                    out[side] = (seconds, stats["iter_count"], float(sol["f"]), stats["return_status"])
+            rows.append((k * 0.05, *out["held"], *out["loaded"], *out["casadi"]))
         u = plan.controls.groupby("element").head(1)["f"].iloc[0]
         x = plant.step([u], 0.05)
         k += 1
     wall = time.perf_counter() - start
-    df = pd.DataFrame(
-        rows,
-        columns=[
-            "time",
-            "ours_s",
-            "ours_it",
-            "ours_J",
-            "ours_status",
-            "casadi_s",
-            "casadi_it",
-            "casadi_J",
-            "casadi_status",
-        ],
-    )
+    columns = ["time"] + [f"{w}_{c}" for w in ("ours", "loaded", "casadi") for c in ("s", "it", "J", "status")]
+    df = pd.DataFrame(rows, columns=columns)
     rel = (df.ours_J - df.casadi_J).abs() / df.casadi_J.abs()
+    rel = max(rel.max(), ((df.loaded_J - df.casadi_J).abs() / df.casadi_J.abs()).max())
+
+    def column(prefix: str, ok: str) -> list[str]:
+        s, it, status = df[f"{prefix}_s"], df[f"{prefix}_it"], df[f"{prefix}_status"]
+        return [f"{1e3 * s.median():.1f}", f"{1e3 * s.quantile(0.95):.1f}", f"{it.mean():.2f}",
+                f"{(status == ok).sum()}/{len(df)}"]  # fmt: skip
+
+    def ratio(prefix: str) -> list[str]:
+        s, c = df[f"{prefix}_s"], df.casadi_s
+        return [f"{s.median() / c.median():.2f}", f"{s.quantile(0.95) / c.quantile(0.95):.2f}", "", ""]
+
     summary = pd.DataFrame(
         {
             "": ["median latency [ms]", "95th percentile [ms]", "mean iterations", "optimal"],
-            "pyomo_robocop": [
-                f"{1e3 * df.ours_s.median():.1f}",
-                f"{1e3 * df.ours_s.quantile(0.95):.1f}",
-                f"{df.ours_it.mean():.2f}",
-                f"{(df.ours_status == 'optimal').sum()}/{len(df)}",
-            ],
-            "CasADi 3.x (its Ipopt)": [
-                f"{1e3 * df.casadi_s.median():.1f}",
-                f"{1e3 * df.casadi_s.quantile(0.95):.1f}",
-                f"{df.casadi_it.mean():.2f}",
-                f"{(df.casadi_status == 'Solve_Succeeded').sum()}/{len(df)}",
-            ],
-            "ours / CasADi": [
-                f"{df.ours_s.median() / df.casadi_s.median():.2f}",
-                f"{df.ours_s.quantile(0.95) / df.casadi_s.quantile(0.95):.2f}",
-                "",
-                "",
-            ],
+            "pyomo_robocop (load_solutions=False)": column("ours", "optimal"),
+            "pyomo_robocop (loaded)": column("loaded", "optimal"),
+            "CasADi 3.x (its Ipopt)": column("casadi", "Solve_Succeeded"),
+            "held / CasADi": ratio("ours"),
+            "loaded / CasADi": ratio("loaded"),
         }
     )
     text = (
         f"# Cart-pole MPC re-solve latency (benchmarks/mpc_latency.py)\n\n{len(df)} re-solves, 40 elements, "
-        f"{args.duration} s of MuJoCo time, the two tools interleaved at the same states; machine "
-        f"{os.cpu_count()} CPUs, load average at the end {os.getloadavg()[0]:.2f}. Objectives agree to "
-        f"{rel.max():.1e} (max relative difference); loop wall time {wall:.1f} s (both tools), real-time factor "
-        f"of ours alone {args.duration / df.ours_s.sum():.2f}.\n\n{md_table(summary, index=False)}\n"
+        f"{args.duration} s of MuJoCo time; ours two ways (two resolvers: load_solutions=False, whose plan the "
+        f"plant follows, and loading each solution into the model) and CasADi interleaved at the same states; "
+        f"machine {os.cpu_count()} CPUs, load average at the end {os.getloadavg()[0]:.2f}. Objectives agree to "
+        f"{rel:.1e} (max relative difference); loop wall time {wall:.1f} s (all three), real-time factor "
+        f"of ours (load_solutions=False) alone {args.duration / df.ours_s.sum():.2f}.\n\n"
+        f"{md_table(summary, index=False)}\n"
     )
     print(text)
     RESULTS.mkdir(parents=True, exist_ok=True)

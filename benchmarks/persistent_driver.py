@@ -7,7 +7,8 @@ Two cases, each interleaved in one process (the order of the ways rotates per re
 * ``resolve`` — the 40-element pendulum swing-up (2 s, ``pyomo_robocop.testing.ocps.pendulum_ocp``) re-solved
   after a new initial angle θ0 ∈ [-0.5, 0.5] (the same draw for every way), primal–dual warm start:
   ``files`` (``ocp.solver(persistent=False)``: ``.nl`` values rewritten, a new ipopt process, ``.sol`` read),
-  ``live`` (``ocp.solver()``: the values sent to the live ``robocop-ipopt-server``), and ``casadi`` (the same NLP
+  ``live`` (``ocp.solver()``: the values sent to the live ``robocop-ipopt-server``), ``held`` (the same with
+  ``solve(load_solutions=False)``: the solution kept out of the model), and ``casadi`` (the same NLP
   built once by ``comparisons/harness.py``'s ``build_casadi``, called with the previous ``x``, ``lam_x``,
   ``lam_g`` and the same warm-start options).  Split of ours: ``prepare`` (values → arrays, or the ``.nl``
   write), ``process`` (the child or the server round trip), ``ipopt`` (Ipopt's own time, inside ``process``),
@@ -85,6 +86,7 @@ def resolve_case(repeats: int, baseline: str | None = None) -> pd.DataFrame:
     solvers = {
         "files": _pendulum().solver(options=OPTIONS, persistent=False),
         "live": _pendulum().solver(options=OPTIONS),
+        "held": _pendulum().solver(options=OPTIONS),  # live, solve(load_solutions=False)
     }
     if baseline:
         exe = find_ipopt()
@@ -116,7 +118,7 @@ def resolve_case(repeats: int, baseline: str | None = None) -> pd.DataFrame:
             else:
                 solver = solvers[way]
                 solver.set_initial_state([theta0, 0.0])
-                res = solver.solve()
+                res = solver.solve(load_solutions=way != "held")
                 rows.append(_ours_row(way, time.perf_counter() - start, res))
             rows[-1]["repeat"] = k
     for solver in solvers.values():
@@ -161,7 +163,7 @@ def delta_loop_case(loops: int) -> pd.DataFrame:
 
 def _summaries(resolve: pd.DataFrame, loop: pd.DataFrame) -> str:
     med = resolve.groupby("way")[["seconds", "prepare", "process", "ipopt", "rest", "iterations"]].median()
-    med = med.reindex([w for w in ("files", "live", "baseline", "casadi") if w in med.index])
+    med = med.reindex([w for w in ("files", "live", "held", "baseline", "casadi") if w in med.index])
     table = (1e3 * med.drop(columns="iterations")).round(2)
     table["iterations"] = med["iterations"]
     table["/ casadi"] = (med["seconds"] / med.loc["casadi", "seconds"]).round(2)

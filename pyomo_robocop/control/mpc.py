@@ -8,7 +8,9 @@ and ``state()``).  At each sample ``t_k = k·Δ``:
 1. the plant's state is measured and set as the horizon's initial state (``on_step(k, t, resolver, plant)``
    may first change anything else: a reference, a bound, a disturbance);
 2. the horizon is re-solved, warm-started from the last good plan shifted to now (``shift=True``; else from the
-   previous solution as it is, with its multipliers), within ``time_budget`` seconds when given;
+   previous solution as it is, with its multipliers), within ``time_budget`` seconds when given (the loop reads
+   the Results only: for a problem without pairs they stay out of the model, ``load_solutions=False``, and the
+   model holds the last one when the loop ends);
 3. the plan's first control is applied for Δ (zero-order hold; Δ a whole number of the horizon's elements,
    each element's control in turn).  A plant whose input is not the problem's control takes
    ``command(plan, offset, h)``: its input for the plan's element from ``offset`` to ``offset + h`` (e.g. a
@@ -126,7 +128,8 @@ def run_mpc(
             resolver.set_initial_state(x)
             guess = shifted(plan, t - plan_time) if shift else None  # the last good plan, however old
             began = time.perf_counter()
-            res = resolver.solve(initial_guess=guess, time_limit=time_budget)
+            # the loop reads only the Results: the solution stays out of the model (Resolver.load_solution)
+            res = resolver.solve(initial_guess=guess, time_limit=time_budget, load_solutions=resolver.pairs)
             latency = time.perf_counter() - began
             ok = res.status == "optimal"
             if ok:
@@ -141,6 +144,7 @@ def run_mpc(
             x = plant.step(u if command is None else command(plan, t - plan_time + j * h, h), h)
         t, k = t + delta, k + 1
     rows.append((t, *x, *[np.nan] * len(names["u"])))
+    resolver.load_solution()  # the model holds the last solve's solution, as after any solve
     trajectory = pd.DataFrame(rows, columns=["time", *names["x"], *[f"u:{n}" for n in names["u"]]])
     columns = ["time", "status", "iterations", "latency", "objective", "fallback", "message"]
     return MpcResult(
