@@ -76,7 +76,7 @@ def run_from_reply(
         return run
     if reply.solver_return in POINT_LOADED:
         if hold is not None:
-            run.held = HeldPoint(reply, hold)
+            run.held = HeldPoint(reply, hold, starts.held_positions if starts is not None else None)
             duals = isinstance(model.component("dual"), pe.Suffix)
         else:
             suffixes = load_point(model, reply, variables, rows)
@@ -94,25 +94,33 @@ def run_from_reply(
 
 class HeldPoint:
     """A live solve's point kept out of the model (a re-solve with ``load_solutions=False``): ``reply`` the
-    driver's answer, ``place`` the cached file's component id → (kind, index in the file)."""
+    driver's answer, ``place`` the cached file's component id → (kind, index in the file); ``known`` the
+    positions of lists read before (kept by the caller across solves of one file)."""
 
-    def __init__(self, reply: ServerReply, place: dict):
+    def __init__(self, reply: ServerReply, place: dict, known: dict | None = None):
         self.reply, self.place = reply, place
+        self.known = {} if known is None else known
 
     def values(self, items: list) -> list:
         """The values of ``items`` at this point, as :func:`~pyomo_robocop._pyomo_compat.var_values` reads the
         model's (a variable not in the file: its own value).  Raises ``LookupError`` for an item that is not a
         variable (an expression's value needs the point in the model)."""
-        x, place, out = self.reply.x, self.place, []
-        for item in items:
-            hit = place.get(id(item))
-            if hit is not None and hit[0] == 0:
-                out.append(float(x[hit[1]]))
-            elif getattr(item, "is_variable_type", None) is not None and item.is_variable_type():
-                out.append(item.value)
-            else:
-                raise LookupError(f"{item} is an expression")
+        key = tuple(map(id, items))
+        at = self.known.get(key)
+        if at is None:
+            at = self.known[key] = np.array([self._position(item) for item in items], dtype=np.int64)
+        out = self.reply.x[np.maximum(at, 0)].tolist()
+        for i in np.flatnonzero(at < 0).tolist():  # variables the file does not hold
+            out[i] = items[i].value
         return out
+
+    def _position(self, item: Any) -> int:
+        hit = self.place.get(id(item))
+        if hit is not None and hit[0] == 0:
+            return hit[1]
+        if getattr(item, "is_variable_type", None) is not None and item.is_variable_type():
+            return -1
+        raise LookupError(f"{item} is an expression")
 
 
 def reply_objective(run: IpoptRun, reply: ServerReply, sense: int) -> None:
@@ -218,6 +226,7 @@ class LiveStarts:
         self.row_at = dict(zip(map(id, rows), range(len(rows))))
         self.n, self.m = len(variables), len(rows)
         self.loaded: dict[str, tuple[list, np.ndarray]] = {}
+        self.held_positions: dict[tuple, np.ndarray] = {}  # HeldPoint.known: lists read from held points
 
     def remember(self, suffixes: dict[str, Any], reply: ServerReply) -> None:
         """Keep what :func:`load_point` loaded from ``reply`` into the import ``suffixes`` (by name): the entries
