@@ -7,8 +7,9 @@ and ``state()``).  At each sample ``t_k = k·Δ``:
 
 1. the plant's state is measured and set as the horizon's initial state (``on_step(k, t, resolver, plant)``
    may first change anything else: a reference, a bound, a disturbance);
-2. the horizon is re-solved, warm-started from the last good plan shifted to now (``shift=True``; else from the
-   previous solution as it is, with its multipliers), within ``time_budget`` seconds when given (the loop reads
+2. the horizon is re-solved, warm-started from the last good plan shifted to now (``shift=True``:
+   :meth:`Resolver.shift` when the last solve is that plan, else through its Result; else from the previous
+   solution as it is, with its multipliers), within ``time_budget`` seconds when given (the loop reads
    the Results only: for a problem without pairs they stay out of the model, ``load_solutions=False``, and the
    model holds the last one when the loop ends);
 3. the plan's first control is applied for Δ (zero-order hold; Δ a whole number of the horizon's elements,
@@ -120,18 +121,22 @@ def run_mpc(
     x = plant.reset(x0)
     first = plan = _first_plan(resolver, x)
     start, rows, solves, t, fallbacks, k, plan_time = time.perf_counter(), [], [], 0.0, 0, 0, 0.0
+    last_ok = True
     while t < duration - 1e-9:
         if k > 0:
             if on_step is not None:
                 on_step(k, t, resolver, plant)
                 x = plant.state()  # measured after whatever the hook did (a push, ...)
             resolver.set_initial_state(x)
-            guess = shifted(plan, t - plan_time) if shift else None  # the last good plan, however old
+            moved = shift and last_ok and not resolver.pairs  # the last solve is the plan: moved where it is
+            guess = shifted(plan, t - plan_time) if shift and not moved else None  # the last good plan
             began = time.perf_counter()
+            if moved:
+                resolver.shift(round((t - plan_time) / h))
             # the loop reads only the Results: the solution stays out of the model (Resolver.load_solution)
             res = resolver.solve(initial_guess=guess, time_limit=time_budget, load_solutions=resolver.pairs)
             latency = time.perf_counter() - began
-            ok = res.status == "optimal"
+            ok = last_ok = res.status == "optimal"
             if ok:
                 plan, plan_time = res, t
             else:

@@ -114,6 +114,19 @@ class HeldPoint:
             out[i] = items[i].value
         return out
 
+    def move(self, targets: list, sources: list) -> None:
+        """Give the variables ``targets`` the values ``sources`` have at this point (those the file holds) — a
+        receding horizon's shifted start, :mod:`~pyomo_robocop.solve.shift`."""
+        key = ("move", id(targets), id(sources))
+        moved = self.known.get(key)
+        if moved is None:
+            pos = [(self.place.get(id(t)), self.place.get(id(s))) for t, s in zip(targets, sources)]
+            kept = [(t[1], s[1]) for t, s in pos if t and s and t[0] == s[0] == 0]
+            moved = self.known[key] = np.array(kept, dtype=np.int64).reshape(-1, 2)
+        x = np.array(self.reply.x)  # (the reply's own array is read-only)
+        x[moved[:, 0]] = self.reply.x[moved[:, 1]]
+        self.reply.x = x
+
     def _position(self, item: Any) -> int:
         hit = self.place.get(id(item))
         if hit is not None and hit[0] == 0:

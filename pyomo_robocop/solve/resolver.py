@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from pyomo_robocop._pyomo_compat import var_values
 from pyomo_robocop.model.transcription import Transcription
 from pyomo_robocop.problem import ProblemError, bound_number, finite_number
 from pyomo_robocop.results.result import Result
@@ -34,6 +35,7 @@ from pyomo_robocop.solve.initial_guess import guess_from_result, variable_points
 from pyomo_robocop.solve.mpcc import solve_ocp_mpcc
 from pyomo_robocop.solve.mpcc_options import mpcc_options
 from pyomo_robocop.solve.nl_cache import NlCache
+from pyomo_robocop.solve.shift import shift_map
 from pyomo_robocop.solve.trajectory import solve
 from pyomo_robocop.solve.warm_start import carry_multipliers, declare_suffixes, resolve_options
 from pyomo_robocop.transform.complementarity import get_relaxation
@@ -84,6 +86,7 @@ class Resolver:
         declare_suffixes(tr.model)
         self._cache = None if self.pairs else NlCache(tr.model, self.executable, live=persistent)
         self.nl_writes: Counter[str] = Counter()
+        self._shifts: dict[int, tuple[list, list]] = {}
         self.solves = 0
         self.last: Result | None = None
 
@@ -223,6 +226,26 @@ class Resolver:
         self.solves += 1
         self.last = result
         return result
+
+    def shift(self, elements: int = 1) -> None:
+        """Start the next solve from the last solution moved ``elements`` elements earlier in time (each
+        trajectory's value at t + elements·h, the last one's past the horizon's end; the initial state as set;
+        the multipliers as they are): what ``solve(initial_guess=shifted(last, elements·h))`` starts from
+        (:mod:`~pyomo_robocop.solve.shift`), on the model or on a solution kept out of it.  The elements must
+        be of equal width."""
+        if elements not in self._shifts:  # the initial state is held by its bounds: not moved
+            initial = set(map(id, self._initial))
+            pairs = [(t, s) for t, s in zip(*shift_map(self.transcription, elements)) if id(t) not in initial]
+            self._shifts[elements] = ([t for t, _ in pairs], [s for _, s in pairs])
+        targets, sources = self._shifts[elements]
+        held = self._cache.held if self._cache is not None else None
+        if held is not None:
+            held.move(targets, sources)
+            return
+        values = var_values(sources) or [v.value for v in sources]
+        for var, value in zip(targets, values):
+            if not var.fixed:
+                var.set_value(value, skip_validation=True)
 
     def load_solution(self) -> None:
         """Write the solution a ``load_solutions=False`` solve kept into the model (values and multipliers, as
