@@ -97,7 +97,10 @@ def test_cached_loop_runs_the_same_solves(name, relaxation, ipopt):
     assert list(relaxed_steps["nl_write"])[0] == "full"
     assert set(relaxed_steps["nl_write"][1:]) == {"cached"}  # else the comparison proves nothing
     assert set(full.trace["nl_write"]) == {"solverfactory"}
-    assert set(cached.trace[cached.trace["kind"] == "polish"]["nl_write"]) <= {"solverfactory"}
+    # the polish fixes the zero sides by bounds, values of the loop's file (scholtes, scholtes_sum), else it
+    # writes its own file with rows
+    polished = set(cached.trace[cached.trace["kind"] == "polish"]["nl_write"])
+    assert polished <= ({"cached"} if relaxation in ("scholtes", "scholtes_sum") else {"solverfactory"})
 
 
 @pytest.fixture(scope="module")

@@ -311,14 +311,14 @@ def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server
         assert a.objective == pytest.approx(b.objective, rel=1e-12, abs=0)
         trace = a.info["mpcc"].trace
         polishes += int((trace["kind"] == "polish").sum())
-        assert set(trace[trace["kind"] == "polish"]["nl_write"]) == {"full"}  # its own file: another structure
+        # the polish fixes the zero sides by their variables' bounds: values of the loop's own file
+        assert set(trace[trace["kind"] == "polish"]["nl_write"]) == {"live"}
     assert live.nl_writes["live"] > 0 and "live" not in files.nl_writes
     # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
-    # relaxed steps
-    assert live.nl_writes["full"] - polishes == 2 and live._cache._server.starts == 1
-    # each polish writes its file; one process serves them all (the same sides fixed every time here); the
-    # other miss is the first solve's own loop, whose process waits idle for another model of its structure
-    assert polishes == 3 and (POOL.misses, POOL.hits) == (2, 2)
+    # relaxed steps and polishes
+    assert live.nl_writes["full"] == 2 and live._cache._server.starts == 1
+    # (the first solve's own loop gave its idle process to the pool: the one miss)
+    assert polishes == 3 and (POOL.misses, POOL.hits) == (1, 0)
     live.close()
     POOL.clear()
 

@@ -39,6 +39,7 @@ class LiveRoute:
     _cached: dict[str, Any] | None
     _server: IpoptServer | None
     _guess: LiveGuess | None
+    _delta: Any  # the relaxation's δ Param when it enters only the rows' bounds, else None
     _noted: dict[int, Any]  # file position → variable whose bounds changed since the last request (note_bounds)
     hold: bool  # keep the next live solve's point out of the model (HeldPoint)
     held: HeldPoint | None  # the point the last live solve kept out of the model, while the model lacks it
@@ -266,7 +267,10 @@ class LiveRoute:
     def _row_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         c = self._cached
         gl, gu = c["row_bounds"][:, 0].copy(), c["row_bounds"][:, 1].copy()
-        if c["bound_rows"]:
+        if c["delta_rows"] is not None:  # the scholtes rows' bounds in one pass
+            rows = c["delta_rows"]
+            gl[rows.index], gu[rows.index] = rows.bounds_at(self._delta.value)
+        elif c["bound_rows"]:
             # the writer's visitor only for rows whose body is not a sum (BoundRow)
             visitor = self._visitor() if any(row.terms is None for row in c["bound_rows"]) else None
             for row in c["bound_rows"]:

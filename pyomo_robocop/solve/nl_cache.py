@@ -70,7 +70,7 @@ from pyomo_robocop.solve.live import (
 )
 from pyomo_robocop.solve.live_guess import LiveGuess
 from pyomo_robocop.solve.live_route import LiveRoute
-from pyomo_robocop.solve.nl_segments import BoundRow, Changed, bound_line, line_bounds, skip_lines
+from pyomo_robocop.solve.nl_segments import BoundRow, Changed, DeltaRows, bound_line, line_bounds, skip_lines
 from pyomo_robocop.solve.nl_source import NlFile, legacy_config, libraries, write_with_pyomo
 from pyomo_robocop.solve.server import IpoptServer
 
@@ -114,10 +114,12 @@ class NlCache(LiveRoute):
         self._sorter = FileDeterminism_to_SortComponents(self._config.file_determinism)
         self._bound_rows: list[Any] = []
         self._value_params: set[int] = set()
+        self._delta = None
         if relaxation is not None and getattr(relaxation, "delta_in_bounds", False):
             relax = relaxation.block.component("relax")
             self._bound_rows = list(relax.values()) if relax is not None else []
             self._value_params = {id(relaxation.delta)}
+            self._delta = relaxation.delta
         self._cached: dict[str, Any] | None = None
         self._guess: LiveGuess | None = None
         self._noted: dict[int, Any] = {}
@@ -230,10 +232,22 @@ class NlCache(LiveRoute):
             "starts": LiveStarts(info.variables, info.constraints),
             "row_bounds": row_bounds,
             "bound_rows": bound_rows,
+            "delta_rows": self._delta_rows(bound_rows),
             "tail": text[tail_start:],
         }
         if "".join(self._render()) != text:
             raise Changed("re-rendering the first write did not reproduce the writer's file")
+
+    def _delta_rows(self, bound_rows: list[BoundRow]) -> DeltaRows | None:
+        """The δ rows as arrays (:class:`~pyomo_robocop.solve.nl_segments.DeltaRows`), if they all fit and give
+        the numbers each row's own evaluation gives now."""
+        rows = DeltaRows.of(bound_rows, self._delta) if bound_rows and self._delta is not None else None
+        if rows is None:
+            return None
+        gl, gu = rows.bounds_at(self._delta.value)
+        own = [row.bounds_now(None) for row in bound_rows]
+        same = np.array_equal(gl, [b[1] for b in own]) and np.array_equal(gu, [b[2] for b in own])
+        return rows if same else None
 
     def _visitor(self) -> Any:
         return ampl_repn_visitor(self._config.export_defined_variables, self._sorter)

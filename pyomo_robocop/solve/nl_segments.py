@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pe
 from pyomo.core.expr import NegationExpression, ProductExpression, SumExpression
 from pyomo.core.expr.numvalue import native_numeric_types
@@ -119,3 +120,52 @@ def constant_value(term: Any) -> Any:
     if not term.is_expression_type():
         return term.value
     return pe.value(term)
+
+
+class DeltaRows:
+    """The rows of :class:`BoundRow` whose constant is one term ``-δ``, ``c·δ`` or ``-(c·δ)`` (the scholtes
+    relaxations' rows; ``c`` a number) and whose bounds are numbers, as arrays: their bounds at a new δ in one
+    pass, the very numbers :meth:`BoundRow.bounds_now` gives (``0 + term`` is the term; IEEE operations are
+    the same in numpy), without the ~3 µs per row of evaluating each term.  :meth:`of` gives None when some
+    row has another form."""
+
+    def __init__(self, index: list[int], lb: list[float], ub: list[float], mult: list[float], negate: list[bool]):
+        self.index = np.array(index, dtype=np.int64)
+        self.lb, self.ub = np.array(lb, dtype=float), np.array(ub, dtype=float)
+        self.mult, self.negate = np.array(mult, dtype=float), np.array(negate, dtype=bool)
+
+    @classmethod
+    def of(cls, rows: list[BoundRow], delta: Any) -> DeltaRows | None:
+        index, lb, ub, mult, negate = [], [], [], [], []
+        for row in rows:
+            if row.bounds is None or row.terms is None or len(row.terms) != 1:
+                return None
+            form = _delta_term(row.terms[0], delta)
+            if form is None:
+                return None
+            low, up = row.bounds
+            index.append(row.index)
+            lb.append(-math.inf if low is None else float(low))
+            ub.append(math.inf if up is None else float(up))
+            mult.append(form[0])
+            negate.append(form[1])
+        return cls(index, lb, ub, mult, negate)
+
+    def bounds_at(self, delta: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of the rows' ``r`` lines at ``delta`` (±inf for none)."""
+        const = self.mult * delta
+        const[self.negate] = -const[self.negate]
+        return self.lb - const, self.ub - const
+
+
+def _delta_term(term: Any, delta: Any) -> tuple[float, bool] | None:
+    """(c, negated) when ``term`` is ``-δ`` (1, True), ``c·δ`` (c, False) or ``-(c·δ)`` (c, True)."""
+    negated = isinstance(term, NegationExpression)
+    inner = term.args[0] if negated else term
+    if inner is delta:
+        return (1.0, True) if negated else None
+    if isinstance(inner, ProductExpression):
+        c, p = inner.args
+        if p is delta and c.__class__ in native_numeric_types:
+            return float(c), negated
+    return None

@@ -17,6 +17,7 @@ residual is ≤ ``tol``; the certificate then holds the multipliers of the biact
 from __future__ import annotations
 
 import math
+import re
 import time
 from typing import Any
 
@@ -32,6 +33,9 @@ from pyomo_robocop.transform.complementarity import Relaxation, Residual, measur
 
 # a pair is undecided when neither side is this many times smaller than the other
 UNDECIDED_RATIO = 0.1
+# relaxations whose rows (G·H ≤ δ, Σ G·H ≤ nδ) are inactive once a side of each pair is 0: the polish may keep
+# them and fix the sides by bounds (_tightened_by_bounds)
+BOUND_POLISHED = ("scholtes", "scholtes_sum")
 
 
 def attempt_polish(state: LoopState) -> bool:
@@ -86,6 +90,10 @@ def tightened_solve(
     model, record = state.model, state.record
     b = record.block
     relax, objective = b.component("relax"), b.component("objective")
+    if record.relaxation in BOUND_POLISHED and objective is None:
+        done = _tightened_by_bounds(state, flip)
+        if done is not None:
+            return done
     b.polish_rows = pe.ConstraintList()
     changed, rows = _fix_sides(record, state.config.biactive_tol, flip, b.polish_rows, once)
     if relax is not None:
@@ -120,6 +128,76 @@ def tightened_solve(
             objective.activate()
         b.del_component(b.polish_rows)
     return run, res, multipliers
+
+
+def _tightened_by_bounds(
+    state: LoopState, flip: frozenset[str]
+) -> tuple[IpoptRun, Residual, dict[str, tuple[float, float]]] | None:
+    """:func:`tightened_solve` on the loop's own file, by values only: each zero side's variable fixed at the
+    bound where the side is 0 (lb = ub), so Ipopt holds it by an equality (``fixed_variable_treatment
+    make_constraint``) whose multiplier it returns as the variable's bound multipliers; a side shared by
+    pairs is one variable, fixed once.  The relaxation rows stay: with a side of each pair at 0 they read
+    0 ≤ δ and are inactive.  No row is added, so the loop's cached file (and live process) solves it — no
+    ``.nl`` written, no process started.  ν of a side ``v - lb`` is zL - zU of ``v``, of ``ub - v`` zU - zL.
+    None (nothing changed) when the file's equality rows would outnumber the variables left free: Ipopt
+    then takes no fixed variable as a row (it relaxes their bounds, whose multipliers are no ν), and the rows
+    of :func:`tightened_solve` are needed."""
+    model, record = state.model, state.record
+    sides = _zero_sides(record, state.config.biactive_tol, flip)
+    fixed: dict[int, tuple[Any, Any, Any]] = {}
+    for _, side in sides:
+        var = side.var
+        if id(var) not in fixed:
+            fixed[id(var)] = (var, var.lower, var.upper)
+            at = var.lb if side.bound == "lb" else var.ub
+            var.setlb(at)
+            var.setub(at)
+    variables = [var for var, _, _ in fixed.values()]
+    if not _enough_freedom(state, fixed):
+        _unfix(fixed)
+        return None
+    cache = state.cache
+    try:
+        if cache is not None:
+            cache.note_bounds(variables)
+        opts = {**state.base, **WARM_START, "mu_init": 1e-9, "fixed_variable_treatment": "make_constraint"}
+        carry_multipliers(model)
+        run = run_step(model, opts, state.exe, cache, time_limit=state.remaining())
+        res = measure(record)
+        zl, zu = model.component("ipopt_zL_out"), model.component("ipopt_zU_out")
+
+        def nu(side: Any) -> float:
+            net = float(zl.get(side.var, 0.0)) - float(zu.get(side.var, 0.0))
+            return net if side.bound == "lb" else -net
+
+        both: dict[str, list[Any]] = {}
+        for name, side in sides:
+            both.setdefault(name, []).append(side)
+        multipliers = {name: (nu(pair[0]), nu(pair[1])) for name, pair in both.items() if len(pair) == 2}
+    finally:
+        _unfix(fixed)
+        if cache is not None:
+            cache.note_bounds(variables)
+    return run, res, multipliers
+
+
+def _enough_freedom(state: LoopState, fixed: dict[int, tuple[Any, Any, Any]]) -> bool:
+    """Whether the variables left free outnumber the equality rows once the sides are fixed: Ipopt's counts
+    of the loop's last solve (its log: free variables, equality rows) less the sides that were free."""
+    log = state.last_run.log if state.last_run is not None else ""
+    free, equalities = (re.search(rf"Total number of {what}\.+:\s*(\d+)", log) for what in _COUNTS)
+    if free is None or equalities is None:
+        return False
+    newly = sum(1 for _, lower, upper in fixed.values() if lower is None or upper is None or lower != upper)
+    return int(free.group(1)) - newly >= int(equalities.group(1))
+
+
+_COUNTS = ("variables", "equality constraints")
+
+
+def _unfix(fixed: dict[int, tuple[Any, Any, Any]]) -> None:
+    for var, lower, upper in fixed.values():
+        var.lower, var.upper = lower, upper
 
 
 def _polish_run(state: LoopState, opts: dict[str, Any]) -> IpoptRun:

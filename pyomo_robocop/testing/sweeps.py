@@ -4,7 +4,8 @@
 from another initial state.  ``faulty_case(kind, ...)`` builds a case that fails in a named way, for the tests
 of failures-as-rows: ``"ok"`` a pendulum; ``"raise"`` an exception in the builder; ``"infeasible"`` a pendulum
 that must be upright at t_f with a torque of at most 0.01 (15 iterations); ``"slow"`` the same with a torque of
-2 on 200 elements (≈ 250 iterations, seconds: longer than a time limit of 0.5 s); ``"kill"`` a builder that
+2 on 400 elements (230 iterations, 2.5 s here: five times a time limit of 0.5 s; on 200 elements it took 0.86 s
+once the build had become faster, and a quiet run could end before the limit); ``"kill"`` a builder that
 kills its own worker process (never run it serially).
 """
 
@@ -55,8 +56,8 @@ def faulty_case(kind: str, theta0: float = 0.0, omega0: float = 0.0) -> Pendulum
         raise ValueError(f"no problem for theta0 = {theta0}")
     if kind == "infeasible":
         return PendulumFrom(theta0, omega0, T=30, torque=0.01)
-    if kind == "slow":  # ≈ 250 Ipopt iterations, 3 s, before it declares local infeasibility
-        return PendulumFrom(theta0, omega0, T=200, torque=2.0)
+    if kind == "slow":  # 230 Ipopt iterations, 2.5 s, before it declares local infeasibility
+        return PendulumFrom(theta0, omega0, T=400, torque=2.0)
     if kind == "kill":
         os.kill(os.getpid(), signal.SIGKILL)
     raise ValueError(f"unknown kind {kind!r}")
