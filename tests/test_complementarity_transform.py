@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pyomo.environ as pe
 import pytest
 from pyomo.mpec import Complementarity, complements
@@ -21,6 +22,7 @@ from pyomo_robocop.transform.complementarity import (
     get_relaxation,
     measure,
 )
+from pyomo_robocop.transform.pair_values import positions
 
 DELTA = 1e-4
 
@@ -267,3 +269,79 @@ def test_the_block_name_is_made_unique_when_taken():
     m._robocop_cc = pe.Var(initialize=3.0)  # a user's component of that name
     record = apply(m)
     assert record.block.local_name.startswith("_robocop_cc_") and m._robocop_cc.value == 3.0
+
+
+def _pair_by_pair(record):
+    """The residual's formulas pair by pair in Python floats (the reference for measure's one pass)."""
+    rows = []
+    for pair in record.measured:
+        G, H = (math.nan if pe.value(e, exception=False) is None else float(pe.value(e)) for e in (pair.G, pair.H))
+        if pair.kind == "pair":
+            rmin, prod = abs(min(G, H)), abs(G * H)
+        else:
+            rmin = abs(G - min(max(pair.lo, G - H), pair.hi))
+            prod = abs((G - pair.lo) * max(H, 0.0) + (pair.hi - G) * max(-H, 0.0))
+        rows.append((pair.name, G, H, rmin, prod))
+    if any(math.isnan(r[3]) or math.isnan(r[4]) for r in rows):
+        return math.inf, math.inf, rows
+    return max(r[3] for r in rows), max(r[4] for r in rows), rows
+
+
+def test_measure_in_one_pass_gives_the_pair_by_pair_numbers():
+    """Variable sides, expression sides, shifted bounds and boxed pairs, at points with signed zeros, ties,
+    infinities and an unset variable: the same floats as the formulas pair by pair."""
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(4), bounds=(0, None))
+    m.y = pe.Var(range(4), bounds=(0, None))
+    m.v = pe.Var(bounds=(-1, 2))
+    m.w = pe.Var()
+    m.f = pe.Objective(expr=sum(m.x.values()))
+    m.cc = Complementarity(range(4), rule=lambda m, i: complements(m.x[i] >= 0, m.y[i] >= 0))
+    m.shift = Complementarity(expr=complements(m.x[0] >= 0.3, 1.7 - m.y[1] >= 0))
+    m.expr = Complementarity(expr=complements(m.x[2] * m.y[3] >= 0, m.y[0] >= 0))
+    m.nan = Complementarity(expr=complements(m.y[2] >= 0, m.x[3] * m.y[1] >= 0))  # inf·0 on the H side
+    m.box = Complementarity(expr=complements(pe.inequality(-1, m.v, 2), m.w**3 - 0.1))
+    record = apply(m)
+    rng = np.random.default_rng(7)
+    specials = [0.0, -0.0, 1e-300, 1e300, math.inf, 2.0, -1.0]
+    for trial in range(60):
+        for var in [*m.x.values(), *m.y.values(), m.v, m.w]:
+            pick = rng.integers(3)
+            value = float(rng.choice(specials)) if pick == 0 else float(rng.normal()) if pick == 1 else 2.0
+            var.set_value(value, skip_validation=True)
+        if trial % 10 == 9:
+            m.w.set_value(None)
+        if trial % 10 == 4:
+            m.y[1].set_value(None)
+        res = measure(record)
+        rmin, prod, rows = _pair_by_pair(record)
+        assert str(res.per_pair) == str(rows)  # bit for bit, NaN and -0.0 included
+        assert (res.min_residual, res.product) == (rmin, prod)
+
+
+def test_measure_at_a_point_given_as_an_array_is_measure_after_loading_it():
+    """The residual from a vector of variable values (a solver's point in its own order) at the sides'
+    positions equals the residual after the values are put into the model; a side that is an expression has
+    no position."""
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(3), bounds=(0, None))
+    m.y = pe.Var(range(3), bounds=(0, None))
+    m.v = pe.Var(bounds=(-1, 2))
+    m.w = pe.Var()
+    m.f = pe.Objective(expr=sum(m.x.values()))
+    m.cc = Complementarity(range(3), rule=lambda m, i: complements(m.x[i] >= 0, m.y[i] >= 0))
+    m.box = Complementarity(expr=complements(pe.inequality(-1, m.v, 2), m.w))
+    record = apply(m)
+    order = [m.w, *m.y.values(), m.v, *m.x.values()]  # some other order than the model's
+    at = positions(record.measured_sides(), {id(v): i for i, v in enumerate(order)})
+    point = np.array([0.3, 1e-9, 0.0, 2.0, 1.5, -0.0, 4.0, 1e-3])
+    given = measure(record, point[at])
+    for var, value in zip(order, point.tolist()):
+        var.set_value(value)
+    assert str(given) == str(measure(record))
+    assert positions(record.measured_sides(), {id(v): i for i, v in enumerate(order[1:])}) is None
+    e = pe.ConcreteModel()
+    e.x = pe.Var([0, 1], bounds=(0, None))
+    e.cc = Complementarity(expr=complements(e.x[0] + e.x[1] >= 0, e.x[1] >= 0))
+    sides = apply(e).measured_sides()
+    assert positions(sides, {id(v): i for i, v in enumerate(e.x.values())}) is None

@@ -76,6 +76,7 @@ from pyomo_robocop.transform.complementarity_pairs import (  # noqa: F401  (Meas
     RelaxedPair,
     Side,
 )
+from pyomo_robocop.transform.pair_values import MeasuredSides, layout, pair_residuals
 
 RELAXATIONS = (
     "scholtes",
@@ -105,6 +106,7 @@ class Relaxation:
     original_objective: Any = None
     # δ enters the rows ``block.relax`` only as a constant (so only their bounds in a .nl file) and nothing else
     delta_in_bounds: bool = False
+    _sides: MeasuredSides | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def delta(self) -> Any:
@@ -114,6 +116,12 @@ class Relaxation:
     @property
     def n_pairs(self) -> int:
         return len(self.measured)
+
+    def measured_sides(self) -> MeasuredSides:
+        """The measured pairs laid out for :func:`measure` (made once; again if pairs were added)."""
+        if self._sides is None or self._sides.n != len(self.measured):
+            self._sides = layout(self.measured)
+        return self._sides
 
 
 # -- options: each checked by its domain when apply_to is called -------------------------------------------
@@ -429,37 +437,17 @@ class Residual:
         return max(self.min_residual, self.product)
 
 
-def measure(model_or_record: Any) -> Residual:
-    """Measure the complementarity residual of a transformed model at its current point."""
+def measure(model_or_record: Any, sides_at: Any = None) -> Residual:
+    """Measure the complementarity residual of a transformed model at its current point — or, with
+    ``sides_at``, at the sides' values given there (each pair's G, then each H: e.g. a solver's point picked
+    at :func:`~pyomo_robocop.transform.pair_values.positions` of :meth:`Relaxation.measured_sides`)."""
     record = model_or_record if isinstance(model_or_record, Relaxation) else get_relaxation(model_or_record)
     if record is None:
         raise ComplementarityError(
             "the model was not transformed by robocop.complementarity: apply "
             "TransformationFactory('robocop.complementarity').apply_to(model) first, or solve it with solve_mpcc"
         )
-    rows = []
-    for pair in record.measured:
-        G, H = _value(pair.G), _value(pair.H)
-        if pair.kind == "pair":
-            rmin, prod = abs(min(G, H)), abs(G * H)
-        else:
-            mid = min(max(pair.lo, G - H), pair.hi)
-            rmin = abs(G - mid)
-            prod = abs((G - pair.lo) * max(H, 0.0) + (pair.hi - G) * max(-H, 0.0))
-        rows.append((pair.name, G, H, rmin, prod))
-    if not rows:
-        return Residual(0.0, 0.0, rows)
-    rmins = [r[3] for r in rows]
-    prods = [r[4] for r in rows]
-    bad = [r for r in rows if math.isnan(r[3]) or math.isnan(r[4])]
-    if bad:
-        return Residual(math.inf, math.inf, rows)
-    return Residual(max(rmins), max(prods), rows)
-
-
-def _value(expr: Any) -> float:
-    value = pe.value(expr, exception=False)
-    return math.nan if value is None else float(value)
+    return Residual(*pair_residuals(record.measured_sides(), sides_at))
 
 
 def restore_bounds(record: Relaxation) -> None:
