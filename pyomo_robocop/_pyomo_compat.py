@@ -155,18 +155,24 @@ def var_states(variables: list) -> tuple[tuple, tuple, tuple]:
 def rows_in_model(rows: list) -> list[bool]:
     """For each constraint data of ``rows``: whether it is active and its component still in a block, as
     ``row.active and row.parent_block() is not None`` says — the flags read in one pass and each component's
-    parent looked up once (the δ loop and a re-solve check every carried dual: ~2 µs a row item by item)."""
+    parent looked up once (the δ loop and a re-solve check every carried dual: ~2 µs a row item by item).
+    The components are first told apart by runs of equal references (a list of rows holds each component's
+    rows together): when all of them are in a block, two C-level passes give the flags."""
+    from itertools import groupby
     from operator import attrgetter
 
-    refs = list(map(attrgetter("_component"), rows))
-    held = {}
-    for key, ref in dict(zip(map(id, refs), refs)).items():
-        comp = None if ref is None else ref()
-        parent = None if comp is None or comp._parent is None else comp._parent()
-        held[key] = parent is not None
-    if all(held.values()):
-        return list(map(attrgetter("_active"), rows))
-    return [on and held[key] for on, key in zip(map(attrgetter("_active"), rows), map(id, refs))]
+    component, active = attrgetter("_component"), attrgetter("_active")
+    if all(map(_held, (ref for ref, _ in groupby(map(component, rows))))):
+        return list(map(active, rows))
+    refs = list(map(component, rows))
+    held = {key: _held(ref) for key, ref in dict(zip(map(id, refs), refs)).items()}
+    return [on and held[key] for on, key in zip(map(active, rows), map(id, refs))]
+
+
+def _held(ref: Any) -> bool:
+    """Whether the component behind a component data's ``_component`` reference is still in a block."""
+    comp = None if ref is None else ref()
+    return comp is not None and comp._parent is not None and comp._parent() is not None
 
 
 def row_states(block: Any) -> tuple:

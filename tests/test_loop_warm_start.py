@@ -10,7 +10,15 @@ import pytest
 
 import pyomo_robocop as prc
 from pyomo_robocop.solve.mpcc_options import MpccOptionsError, mpcc_options
-from pyomo_robocop.solve.warm_start import point_warm_start, warm_start_mode
+from pyomo_robocop.solve.warm_start import (
+    SUFFIXES,
+    carry_multipliers,
+    declare_suffixes,
+    point_warm_start,
+    restore_point,
+    save_point,
+    warm_start_mode,
+)
 from pyomo_robocop.testing.mpcc_problems import scholtes3
 from pyomo_robocop.transform.fesd import get_fesd
 
@@ -86,3 +94,57 @@ def test_auto_on_implicit_euler_is_the_same_trajectory(ipopt):
     assert (res.info["mpcc"].warm_start, by_hand.info["mpcc"].warm_start) == ("primal", "multipliers")
     assert res.status == by_hand.status == "optimal"
     assert res.states["p"].to_numpy() == pytest.approx(by_hand.states["p"].to_numpy(), abs=1e-6)
+
+
+def _state(m):
+    """Every variable's (value, stale flag) and every warm-start suffix's entries, in storage order."""
+    variables = [(v.value, v.stale) for v in m.component_data_objects(pe.Var)]
+    return variables, {name: list(m.component(name).items()) for name in SUFFIXES}
+
+
+def test_restore_point_puts_back_values_stale_flags_and_suffix_entries():
+    """What a step changes — values (one to None), multipliers, duals of a row deleted since — goes back to
+    the saved point exactly as saving item by item and setting each value and entry again would."""
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(4), initialize=lambda m, i: 0.5 * i)
+    m.y = pe.Var()  # no value
+    m.c = pe.Constraint(range(3), rule=lambda m, i: m.x[i] >= -1)
+    declare_suffixes(m)
+    for i in range(3):
+        m.dual[m.c[i]] = float(i)
+        m.ipopt_zL_out[m.x[i]] = 0.1 * i
+    variables = list(m.component_data_objects(pe.Var))
+    point = save_point(m, variables, 1e-3)
+    before = _state(m)
+    assert point.values == [0.0, 0.5, 1.0, 1.5, None] and point.delta == 1e-3
+    for v in variables:
+        v.set_value(7.0)
+    m.x[2].set_value(None)
+    m.dual[m.c[0]] = 9.0
+    m.ipopt_zL_out.clear()
+    m.ipopt_zU_in[m.x[3]] = 2.0
+    restore_point(m, variables, point)
+    assert _state(m) == before
+    point.values[-1] = 3.0  # a point with every value set
+    restore_point(m, variables, point)
+    assert [v.value for v in variables] == [0.0, 0.5, 1.0, 1.5, 3.0] and not any(v.stale for v in variables)
+
+
+def test_carry_multipliers_drops_only_rows_not_in_the_model():
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(3))
+    m.c = pe.Constraint(range(3), rule=lambda m, i: m.x[i] >= 0)
+    m.d = pe.Constraint(expr=m.x[0] <= 1)
+    m.gone = pe.Constraint(range(2), rule=lambda m, i: m.x[i] <= 5)
+    declare_suffixes(m)
+    rows = [*m.c.values(), m.d, *m.gone.values()]
+    for i, row in enumerate(rows):
+        m.dual[row] = float(i)
+    m.ipopt_zL_out[m.x[1]] = 0.5
+    carry_multipliers(m)
+    assert list(m.dual.values()) == [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+    assert list(m.ipopt_zL_in.items()) == [(m.x[1], 0.5)] and len(m.ipopt_zU_in) == 0
+    m.c[1].deactivate()
+    m.del_component(m.gone)
+    carry_multipliers(m)
+    assert list(m.dual.items()) == [(m.c[0], 0.0), (m.c[2], 2.0), (m.d, 3.0)]

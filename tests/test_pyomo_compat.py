@@ -323,3 +323,26 @@ def test_rows_in_model_is_active_and_still_in_a_block():
             return False
 
     assert rows_in_model(rows) == [kept(row) for row in rows] == [True, False, True, True, False, False, True]
+
+
+# -- δ loop steps (solve/warm_start.py: carry_multipliers) ----------------------------------------------------
+def test_rows_in_model_with_every_component_held_and_rows_interleaved():
+    """The path where every row's component is in a block (runs of rows of one component, interleaved with
+    other components' rows, a scalar row, a deactivated row): the flags are ``row.active``."""
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import rows_in_model
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(4))
+    m.c = pe.Constraint(range(4), rule=lambda m, i: m.x[i] >= 0)
+    m.d = pe.Constraint(range(2), rule=lambda m, i: m.x[i] <= 1)
+    m.s = pe.Constraint(expr=m.x[3] <= 2)
+    rows = [m.c[0], m.c[1], m.d[0], m.c[2], m.s, m.d[1], m.c[3], m.c[0]]
+    m.c[2].deactivate()
+    m.s.deactivate()
+    expected = [True, True, True, False, False, True, True, True]
+    assert rows_in_model(rows) == [row.active for row in rows] == expected
+    m.del_component(m.s)  # now one component is not in the model: the item-by-item path
+    assert rows_in_model(rows) == expected
+    assert rows_in_model([]) == []

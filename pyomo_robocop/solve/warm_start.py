@@ -30,9 +30,10 @@ from typing import Any
 
 import numpy as np
 import pyomo.environ as pe
+from pyomo.common.collections import ComponentMap
 from pyomo.core.base.constraint import ConstraintData
 
-from pyomo_robocop._pyomo_compat import copy_map, fill_map, rows_in_model
+from pyomo_robocop._pyomo_compat import copy_map, fill_map, load_values, rows_in_model, var_values
 from pyomo_robocop.solve.executable import IpoptExecutable, option_catalogue
 from pyomo_robocop.transform.complementarity import ComplementarityError
 from pyomo_robocop.transform.fesd import get_fesd
@@ -135,7 +136,8 @@ def carry_multipliers(model: pe.Block) -> None:
     dual = model.component("dual")
     keys = list(dual.keys())
     if all(issubclass(cls, ConstraintData) for cls in set(map(type, keys))):
-        stale = list(compress(keys, map(not_, rows_in_model(keys))))
+        kept = rows_in_model(keys)
+        stale = [] if all(kept) else list(compress(keys, map(not_, kept)))
     else:
         stale = [c for c in keys if not _in_model(c)]
     for c in stale:
@@ -146,26 +148,34 @@ def carry_multipliers(model: pe.Block) -> None:
 
 @dataclass
 class Point:
-    """Variable values (in the order of the variable list they were saved from), suffix entries and δ."""
+    """Variable values (in the order of the variable list they were saved from), a copy of each warm-start
+    suffix (a ``ComponentMap``) and δ."""
 
     values: list[float | None]
-    suffixes: dict[str, list[tuple[Any, float]]]
+    suffixes: dict[str, ComponentMap]
     delta: float
 
 
 def save_point(model: pe.Block, variables: list, delta: float) -> Point:
-    suffixes = {name: list(model.component(name).items()) for name in SUFFIXES}
-    return Point([v.value for v in variables], suffixes, delta)
+    """The point of ``model`` (the values of ``variables``, its :data:`SUFFIXES`) at ``delta``."""
+    suffixes = {}
+    for name in SUFFIXES:
+        suffixes[name] = ComponentMap()
+        copy_map(model.component(name), suffixes[name])
+    values = var_values(variables)
+    return Point([v.value for v in variables] if values is None else values, suffixes, delta)
 
 
 def restore_point(model: pe.Block, variables: list, point: Point) -> None:
-    for var, value in zip(variables, point.values):
-        var.set_value(value, skip_validation=True)
-    for name, items in point.suffixes.items():
-        suffix = model.component(name)
-        suffix.clear()
-        for comp, value in items:
-            suffix[comp] = value
+    """Put the point back: each variable's value as ``set_value(value, skip_validation=True)``, each suffix
+    holding exactly the saved entries."""
+    if None in point.values:  # set_value(None) also marks the variable stale
+        for var, value in zip(variables, point.values):
+            var.set_value(value, skip_validation=True)
+    else:
+        load_values(variables, point.values)
+    for name, saved in point.suffixes.items():
+        copy_map(saved, model.component(name))
 
 
 # -- multipliers kept with a result, for a later solve on the same grid ------------------------------------
