@@ -91,13 +91,21 @@ def var_values(items: list) -> list | None:
     """``[v.value for v in items]`` read from the stored values in one C-level pass when every item is a
     variable (``VarData``; the property costs ~0.1 µs an item, a result takes every trajectory value at
     every solve); None when some item is not (an expression, a number)."""
-    from operator import attrgetter
-
     from pyomo.core.base.var import VarData
 
     if not all(issubclass(cls, VarData) for cls in set(map(type, items))):
         return None
-    return list(map(attrgetter("_value"), items))
+    return stored_values(items)
+
+
+def stored_values(variables: list) -> list:
+    """``[v.value for v in variables]`` in one C-level pass, for a list known to hold variables only
+    (``VarData``: listed by ``component_data_objects(Var)``, or checked once when the list was made) — the
+    check of :func:`var_values` is a pass of its own (the δ loop saves every variable's value and reads the
+    measured pairs' sides at every step)."""
+    from operator import attrgetter
+
+    return list(map(attrgetter("_value"), variables))
 
 
 def var_bound_lists(variables: list) -> tuple[list, list]:

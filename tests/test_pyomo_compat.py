@@ -346,3 +346,19 @@ def test_rows_in_model_with_every_component_held_and_rows_interleaved():
     m.del_component(m.s)  # now one component is not in the model: the item-by-item path
     assert rows_in_model(rows) == expected
     assert rows_in_model([]) == []
+
+
+def test_stored_values_are_the_value_property():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import stored_values
+
+    m = pe.ConcreteModel()
+    m.x = pe.Var(range(3), initialize=lambda m, i: [1.5, -0.0, 7][i])
+    m.y = pe.Var()  # no value
+    m.z = pe.Var(initialize=2.0)
+    m.z.fix()
+    variables = list(m.component_data_objects(pe.Var))
+    got = stored_values(variables)
+    assert got == [v.value for v in variables] == [1.5, -0.0, 7, None, 2.0]
+    assert [type(v) for v in got] == [float, float, int, type(None), float]

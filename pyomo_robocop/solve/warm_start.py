@@ -33,7 +33,7 @@ import pyomo.environ as pe
 from pyomo.common.collections import ComponentMap
 from pyomo.core.base.constraint import ConstraintData
 
-from pyomo_robocop._pyomo_compat import copy_map, fill_map, load_values, rows_in_model, var_values
+from pyomo_robocop._pyomo_compat import copy_map, fill_map, load_values, rows_in_model, stored_values
 from pyomo_robocop.solve.executable import IpoptExecutable, option_catalogue
 from pyomo_robocop.transform.complementarity import ComplementarityError
 from pyomo_robocop.transform.fesd import get_fesd
@@ -157,13 +157,13 @@ class Point:
 
 
 def save_point(model: pe.Block, variables: list, delta: float) -> Point:
-    """The point of ``model`` (the values of ``variables``, its :data:`SUFFIXES`) at ``delta``."""
+    """The point of ``model`` at ``delta``: the values of ``variables`` (variables only, as
+    ``component_data_objects(Var)`` lists them) and its :data:`SUFFIXES`."""
     suffixes = {}
     for name in SUFFIXES:
         suffixes[name] = ComponentMap()
         copy_map(model.component(name), suffixes[name])
-    values = var_values(variables)
-    return Point([v.value for v in variables] if values is None else values, suffixes, delta)
+    return Point(stored_values(variables), suffixes, delta)
 
 
 def restore_point(model: pe.Block, variables: list, point: Point) -> None:

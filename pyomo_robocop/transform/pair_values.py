@@ -19,7 +19,7 @@ import numpy as np
 import pyomo.environ as pe
 from pyomo.core.base.var import VarData
 
-from pyomo_robocop._pyomo_compat import var_values
+from pyomo_robocop._pyomo_compat import stored_values
 
 
 @dataclass
@@ -57,7 +57,7 @@ def layout(measured: list) -> MeasuredSides:
 
 def side_values(sides: MeasuredSides) -> np.ndarray:
     """Every side's value at the model's current point (G of each pair, then H; NaN where undefined)."""
-    values = np.array(var_values(sides.variables), dtype=float)
+    values = np.array(stored_values(sides.variables), dtype=float)
     if not sides.others:
         return values
     out = np.empty(2 * sides.n)
