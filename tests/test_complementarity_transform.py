@@ -7,6 +7,7 @@ off the diagonal, every relaxation at δ = 1e-4 must land within its relaxed set
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pyomo.environ as pe
@@ -287,20 +288,26 @@ def _pair_by_pair(record):
     return max(r[3] for r in rows), max(r[4] for r in rows), rows
 
 
-def test_measure_in_one_pass_gives_the_pair_by_pair_numbers():
-    """Variable sides, expression sides, shifted bounds and boxed pairs, at points with signed zeros, ties,
-    infinities and an unset variable: the same floats as the formulas pair by pair."""
+def pairs_model(n: int, g: Any) -> pe.ConcreteModel:
+    """``n`` pairs x[i] ⊥ y[i] and the boxed pair -1 <= v <= 2 ⊥ g(w)."""
     m = pe.ConcreteModel()
-    m.x = pe.Var(range(4), bounds=(0, None))
-    m.y = pe.Var(range(4), bounds=(0, None))
+    m.x = pe.Var(range(n), bounds=(0, None))
+    m.y = pe.Var(range(n), bounds=(0, None))
     m.v = pe.Var(bounds=(-1, 2))
     m.w = pe.Var()
     m.f = pe.Objective(expr=sum(m.x.values()))
-    m.cc = Complementarity(range(4), rule=lambda m, i: complements(m.x[i] >= 0, m.y[i] >= 0))
+    m.cc = Complementarity(range(n), rule=lambda m, i: complements(m.x[i] >= 0, m.y[i] >= 0))
+    m.box = Complementarity(expr=complements(pe.inequality(-1, m.v, 2), g(m.w)))
+    return m
+
+
+def test_measure_in_one_pass_gives_the_pair_by_pair_numbers():
+    """Variable sides, expression sides, shifted bounds and boxed pairs, at points with signed zeros, ties,
+    infinities and an unset variable: the same floats as the formulas pair by pair."""
+    m = pairs_model(4, lambda w: w**3 - 0.1)
     m.shift = Complementarity(expr=complements(m.x[0] >= 0.3, 1.7 - m.y[1] >= 0))
     m.expr = Complementarity(expr=complements(m.x[2] * m.y[3] >= 0, m.y[0] >= 0))
     m.nan = Complementarity(expr=complements(m.y[2] >= 0, m.x[3] * m.y[1] >= 0))  # inf·0 on the H side
-    m.box = Complementarity(expr=complements(pe.inequality(-1, m.v, 2), m.w**3 - 0.1))
     record = apply(m)
     rng = np.random.default_rng(7)
     specials = [0.0, -0.0, 1e-300, 1e300, math.inf, 2.0, -1.0]
@@ -323,14 +330,7 @@ def test_measure_at_a_point_given_as_an_array_is_measure_after_loading_it():
     """The residual from a vector of variable values (a solver's point in its own order) at the sides'
     positions equals the residual after the values are put into the model; a side that is an expression has
     no position."""
-    m = pe.ConcreteModel()
-    m.x = pe.Var(range(3), bounds=(0, None))
-    m.y = pe.Var(range(3), bounds=(0, None))
-    m.v = pe.Var(bounds=(-1, 2))
-    m.w = pe.Var()
-    m.f = pe.Objective(expr=sum(m.x.values()))
-    m.cc = Complementarity(range(3), rule=lambda m, i: complements(m.x[i] >= 0, m.y[i] >= 0))
-    m.box = Complementarity(expr=complements(pe.inequality(-1, m.v, 2), m.w))
+    m = pairs_model(3, lambda w: w)
     record = apply(m)
     order = [m.w, *m.y.values(), m.v, *m.x.values()]  # some other order than the model's
     at = positions(record.measured_sides(), {id(v): i for i, v in enumerate(order)})
