@@ -26,6 +26,7 @@ from pyomo_robocop.solve.mpcc_step import OK_STATUSES, LoopState, logger, record
 from pyomo_robocop.solve.polish import attempt_polish
 from pyomo_robocop.solve.warm_start import (
     WARM_START,
+    Point,
     carry_multipliers,
     point_warm_start,
     restore_point,
@@ -48,7 +49,15 @@ def next_delta(delta: float, config: ConfigDict) -> float:
 
 
 def run_outer_loop(state: LoopState) -> None:
-    """Relaxed solves with decreasing δ until a stop condition holds (:func:`_finished`) or the budget ends."""
+    """Relaxed solves with decreasing δ until a stop condition holds (:func:`_finished`) or the budget ends;
+    the model holds the loop's point when it returns."""
+    try:
+        _outer_loop(state)
+    finally:
+        _settle(state)
+
+
+def _outer_loop(state: LoopState) -> None:
     config = state.config
     delta, how = start_delta(state.record, config)
     state.notes.append(how)
@@ -79,7 +88,7 @@ def run_outer_loop(state: LoopState) -> None:
                 return
             backoffs += 0 if first else 1
             continue
-        state.good = save_point(state.model, state.variables, delta)
+        state.good = _keep(state, run, delta)
         state.history.append(res.value)
         if _finished(state, run, res, delta):
             return
@@ -95,21 +104,63 @@ def _relaxed_step(state: LoopState, delta: float) -> tuple[IpoptRun, Residual]:
         opts.update(config.step_options(delta))
     if state.good is not None or config.rule == "barrier":
         opts.setdefault("mu_init", min(0.1, max(1e-9, config.mu_init_factor * delta)))
+    holding = state.good is not None and _holds(state)
     if state.good is not None:
         primal = config.warm_start == "primal"
         for key, value in (point_warm_start(delta) if primal else WARM_START).items():
             opts.setdefault(key, value)
-        if not primal:
+        if not primal and not (holding and state.cache.held is not None):  # (a held point carries its own)
             carry_multipliers(model)
     else:
         for key, value in state.cold.items():
             opts.setdefault(key, value)
     t0 = time.perf_counter()
-    run = run_step(model, opts, state.exe, state.cache, time_limit=state.remaining())
+    if holding:
+        state.cache.hold = True
+    try:
+        run = run_step(model, opts, state.exe, state.cache, time_limit=state.remaining())
+    finally:
+        if holding:
+            state.cache.hold = False
     state.last_run = run
-    res = measure(state.record)
+    if run.held is not None:
+        res = measure(state.record, run.held.values(state.record.measured_sides().variables))
+    else:
+        res = measure(state.record)
     record_step(state, "relaxed", run, res, time.perf_counter() - t0)
     return run, res
+
+
+# -- δ steps whose points stay out of the model ---------------------------------------------------------------
+def _holds(state: LoopState) -> bool:
+    """Whether the later steps keep their points out of the model (``load_solutions=False`` of the live route):
+    with a live cache and every measured side a variable (the residual then comes from the reply)."""
+    cache = state.cache
+    return cache is not None and cache.live and not state.record.measured_sides().others
+
+
+def _keep(state: LoopState, run: IpoptRun, delta: float) -> Point:
+    """The solved step's point: held by the live route, or saved from the model."""
+    if run.held is not None:
+        return Point([], {}, delta, run.held)
+    return save_point(state.model, state.variables, delta)
+
+
+def _restore(state: LoopState, point: Point) -> None:
+    """Make ``point`` the next step's start: a held one is handed back to the live route (the model is written
+    from it when the loop needs the model), a saved one put into the model."""
+    if point.held is not None:
+        state.cache.held = point.held
+    else:
+        if state.cache is not None:
+            state.cache.held = None
+        restore_point(state.model, state.variables, point)
+
+
+def _settle(state: LoopState) -> None:
+    """Write a held point into the model (the loop's end, a polish, anything that reads the model)."""
+    if state.cache is not None:
+        state.cache.load_held()
 
 
 def _out_of_time(state: LoopState, run: IpoptRun, delta: float) -> None:
@@ -118,7 +169,7 @@ def _out_of_time(state: LoopState, run: IpoptRun, delta: float) -> None:
     if state.good is None:
         state.stop("time_limit", f"max_time = {state.config.max_time} s ran out {where}; Ipopt's last point kept")
         return
-    restore_point(state.model, state.variables, state.good)
+    _restore(state, state.good)
     state.record.delta.set_value(state.good.delta)
     state.stop(
         "time_limit",
@@ -151,7 +202,7 @@ def _back_off(state: LoopState, run: IpoptRun, delta: float, backoffs: int) -> f
         tried = f" (after {state.retries} retries at looser delta)" if state.retries else ""
         state.stop("failed", f"the first relaxed problem failed{tried}: {reason}{_where_left(state, run)}")
         return None
-    restore_point(state.model, state.variables, good)
+    _restore(state, good)
     if backoffs >= state.config.max_backoffs:
         state.record.delta.set_value(good.delta)
         state.stop("failed", f"{reason}; {backoffs} back-offs from delta={good.delta:.3e} failed too")
@@ -186,6 +237,7 @@ def _finished(state: LoopState, run: IpoptRun, res: Residual, delta: float) -> b
     stalled = len(history) >= 3 and history[-1] > 0.5 * history[-3]
     if config.stop == "residual" and config.polish and stalled and not state.polish_tried:
         state.polish_tried = True
+        _settle(state)  # the polish reads and changes the model
         if attempt_polish(state):
             state.stop("optimal", f"residual stalled at {res.value:.2e}; polishing solve reached tol")
             return True

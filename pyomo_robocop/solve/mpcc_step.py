@@ -111,7 +111,8 @@ def record_step(state: LoopState, kind: str, run: IpoptRun, res: Residual, secon
     state.step += 1
     state.iterations += run.iterations or 0
     # the run evaluated the active objective at its point already (when it loaded one)
-    obj, relaxed = objective_values(state.model, state.record, run.objective if run.point_loaded else None)
+    point = run.point_loaded or run.held is not None  # (a held point's objective is Ipopt's own value there)
+    obj, relaxed = objective_values(state.model, state.record, run.objective if point else None)
     delta = state.record.delta.value
     state.rows.append(
         {

@@ -149,11 +149,13 @@ def carry_multipliers(model: pe.Block) -> None:
 @dataclass
 class Point:
     """Variable values (in the order of the variable list they were saved from), a copy of each warm-start
-    suffix (a ``ComponentMap``) and δ."""
+    suffix (a ``ComponentMap``) and δ — or, for a δ step whose point the live route kept out of the model,
+    that point (``held``, a :class:`~pyomo_robocop.solve.live.HeldPoint`; ``values`` and ``suffixes`` empty)."""
 
     values: list[float | None]
     suffixes: dict[str, ComponentMap]
     delta: float
+    held: Any = None
 
 
 def save_point(model: pe.Block, variables: list, delta: float) -> Point:
