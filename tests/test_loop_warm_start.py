@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pyomo.environ as pe
 import pytest
+from test_pyomo_compat import rows_model
 
 import pyomo_robocop as prc
 from pyomo_robocop.solve.mpcc_options import MpccOptionsError, mpcc_options
@@ -131,11 +132,7 @@ def test_restore_point_puts_back_values_stale_flags_and_suffix_entries():
 
 
 def test_carry_multipliers_drops_only_rows_not_in_the_model():
-    m = pe.ConcreteModel()
-    m.x = pe.Var(range(3))
-    m.c = pe.Constraint(range(3), rule=lambda m, i: m.x[i] >= 0)
-    m.d = pe.Constraint(expr=m.x[0] <= 1)
-    m.gone = pe.Constraint(range(2), rule=lambda m, i: m.x[i] <= 5)
+    m = rows_model()
     declare_suffixes(m)
     rows = [*m.c.values(), m.d, *m.gone.values()]
     for i, row in enumerate(rows):

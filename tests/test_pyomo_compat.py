@@ -299,16 +299,24 @@ def test_var_and_row_states_are_what_the_public_attributes_give():
     assert row_states(m) != states
 
 
-def test_rows_in_model_is_active_and_still_in_a_block():
+def rows_model():
+    """Three variables and the rows ``c[0..2]``, ``d`` and ``gone[0..1]`` (to deactivate and delete)."""
     import pyomo.environ as pe
-
-    from pyomo_robocop._pyomo_compat import rows_in_model
 
     m = pe.ConcreteModel()
     m.x = pe.Var(range(3))
     m.c = pe.Constraint(range(3), rule=lambda m, i: m.x[i] >= 0)
     m.d = pe.Constraint(expr=m.x[0] <= 1)
     m.gone = pe.Constraint(range(2), rule=lambda m, i: m.x[i] <= 5)
+    return m
+
+
+def test_rows_in_model_is_active_and_still_in_a_block():
+    import pyomo.environ as pe
+
+    from pyomo_robocop._pyomo_compat import rows_in_model
+
+    m = rows_model()
     m.b = pe.Block()
     m.b.e = pe.Constraint(expr=m.x[1] <= 2)
     rows = [*m.c.values(), m.d, *m.gone.values(), m.b.e]
