@@ -21,6 +21,7 @@ solution.  No new process, no new ``.nl``, no ``.sol`` per solve.  :class:`Ipopt
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import os
 import select
@@ -89,6 +90,8 @@ class _Process:
         self.owner = os.getpid()  # a forked copy of this object must leave the parent's child alone
         cmd_r, self.cmd_w = os.pipe()
         self.res_r, res_w = os.pipe()
+        for fd in (self.cmd_w, res_w):
+            _widen(fd)
         try:
             with open(self.log_path, "ab") as log:
                 self.proc = subprocess.Popen(
@@ -308,6 +311,19 @@ class IpoptServer:
         log = proc.new_output()
         self._drop(proc)
         return ServerReply(None, -1, -1, float("nan"), None, None, None, None, log, 0.0, timed_out, died or "")
+
+
+_PIPE_BYTES = 1 << 20  # a request or reply of ~100 k numbers fits, so neither side waits for the other to read
+_F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)  # Linux's fcntl for a pipe's buffer size
+
+
+def _widen(fd: int) -> None:
+    """Give the pipe a buffer of :data:`_PIPE_BYTES` (Linux's default 64 KiB holds a request of ~8000
+    numbers: a larger one waited for the driver to read); where the system refuses, it stays as it is."""
+    try:
+        fcntl.fcntl(fd, _F_SETPIPE_SZ, _PIPE_BYTES)
+    except OSError:
+        pass
 
 
 def _write_all(fd: int, data: bytes) -> None:
