@@ -135,10 +135,10 @@ class LiveRoute:
             guess.check(self._var_bounds(), self._starts() if held is None else starts, starts)
 
         prepared = time.perf_counter() - start
-        self._noted.clear()
         reply = self._server.solve(
             options_file_text(options), x0, (guess.xl, guess.xu, gl, gu), starts, time_limit, during=check
         )
+        self._noted.clear()  # (kept when the guess is dropped: loading a held point then reads them)
         self.speculation["used"] += 1
         self.last_write = "live"
         return self._live_run(reply, values, exe, time_limit, evaluate_objective, start, prepared)
@@ -199,7 +199,8 @@ class LiveRoute:
             var.set_value(value, skip_validation=True)
         for var in self._noted.values():
             lb, ub = noted_bounds(var)
-            var.set_value(min(max(var.value, lb), ub), skip_validation=True)
+            if var.value is not None:
+                var.set_value(min(max(var.value, lb), ub), skip_validation=True)
         if carry:
             carry_multipliers(self.model)
 
