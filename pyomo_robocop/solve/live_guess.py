@@ -55,6 +55,10 @@ class LiveGuess:
                 return None
         return cls(xl.copy(), xu.copy(), tuple(kinds))
 
+    def agrees(self, present: set[str]) -> bool:
+        """Whether the start suffixes holding entries (``present``, by name) are those the guess sends."""
+        return all((kind != _NONE) == (name in present) for name, kind in zip(LIVE_STARTS, self.kinds))
+
     def note(self, at: int, lb: float, ub: float) -> None:
         """The variable at file position ``at`` now has these bounds (±inf for none)."""
         self.xl[at], self.xu[at] = lb, ub

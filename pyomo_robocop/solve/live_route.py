@@ -209,6 +209,11 @@ class LiveRoute:
         :meth:`LiveGuess.starts`."""
         held = self.held
         if held is None:
+            # which start suffixes hold entries now (cheap): a guess of none where there are some, or the other
+            # way round, would be dropped (a polish that carries after point-only steps, say)
+            present = set(self._export_suffix_lists())
+            if not guess.agrees(present):
+                return None
             return guess.starts(self._cached["starts"].loaded)
         reply = held.reply
         return reply.duals, np.where(reply.zl != 0, reply.zl, 0.0), np.where(reply.zu != 0, reply.zu, 0.0)
