@@ -51,6 +51,8 @@ def next_delta(delta: float, config: ConfigDict) -> float:
 def run_outer_loop(state: LoopState) -> None:
     """Relaxed solves with decreasing δ until a stop condition holds (:func:`_finished`) or the budget ends;
     the model holds the loop's point when it returns."""
+    if state.cache is not None:  # its first step starts cold: not the pattern of whatever solved before
+        state.cache.forget_guess()
     try:
         _outer_loop(state)
     finally:

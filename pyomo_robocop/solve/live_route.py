@@ -183,6 +183,11 @@ class LiveRoute:
                 if self._guess is not None:
                     self._guess.note(hit[1], *noted_bounds(var))
 
+    def forget_guess(self) -> None:
+        """Check the next live request before sending it (its caller starts a new pattern: a δ loop's cold first
+        step after a polished re-solve, say)."""
+        self._guess = None
+
     def load_held(self, carry: bool = False) -> None:
         """Load the point a solve kept out of the model (``hold``) into it, as a live solve loads its reply
         (values and multiplier suffixes); variables fixed since keep their values, variables noted since
