@@ -317,6 +317,8 @@ def test_a_resolver_with_pairs_keeps_one_live_process_for_its_delta_loops(server
     # the first solve's loop had its own file; from the second on the resolver's one file and process serve all
     # relaxed steps and polishes
     assert live.nl_writes["full"] == 2 and live._cache._server.starts == 1
+    # every later step and polish was sent at once and checked while ipopt solved, and no guess was wrong
+    assert live._cache.speculation["used"] > 0 and live._cache.speculation["missed"] == 0
     # (the first solve's own loop gave its idle process to the pool: the one miss)
     assert polishes == 3 and (POOL.misses, POOL.hits) == (1, 0)
     live.close()
