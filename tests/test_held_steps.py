@@ -17,6 +17,7 @@ import pyomo_robocop as prc
 from pyomo_robocop.solve import delta_loop
 from pyomo_robocop.testing import nonsmooth as ns
 from pyomo_robocop.testing.ocps import vbp_ocp
+from pyomo_robocop.transform.complementarity import get_relaxation
 
 KEYS = ["kind", "delta", "status", "iterations", "residual_min", "residual_product", "objective"]
 
@@ -102,3 +103,23 @@ def test_a_time_limit_keeps_the_last_held_point(server, monkeypatch):  # noqa: F
     assert held.status == written.status == "time_limit" and len(held.trace) == 4
     assert held.trace[KEYS].equals(written.trace[KEYS])
     assert _values(models[0]) == _values(models[1])
+
+
+def test_a_polish_by_bounds_runs_at_a_large_delta_and_puts_it_back(server, monkeypatch):  # noqa: F811
+    """During the polish by bounds the relaxation rows' δ is POLISH_DELTA (at the loop's last δ each row's slack
+    sat at ~δ from its bound: pushing among obstacles ended ``delta_floor``); afterwards the loop's δ again."""
+    from pyomo_robocop.solve import polish
+
+    seen = []
+    real = polish.run_step
+
+    def spy(model, options, *args, **kw):
+        seen.append((get_relaxation(model).delta.value, options.get("fixed_variable_treatment")))
+        return real(model, options, *args, **kw)
+
+    monkeypatch.setattr(polish, "run_step", spy)
+    tr = vbp_ocp(T=30).transcribe()
+    res = prc.solve_ocp_mpcc(tr, progress=False)
+    assert res.status == "optimal" and seen == [(polish.POLISH_DELTA, "make_constraint")]
+    last = res.info["mpcc"].trace["delta"].iloc[-1]
+    assert get_relaxation(tr.model).delta.value == last < 1e-6

@@ -36,6 +36,10 @@ UNDECIDED_RATIO = 0.1
 # relaxations whose rows (G·H ≤ δ, Σ G·H ≤ nδ) are inactive once a side of each pair is 0: the polish may keep
 # them and fix the sides by bounds (_tightened_by_bounds)
 BOUND_POLISHED = ("scholtes", "scholtes_sum")
+# δ of those rows during such a polish: with a side of each pair at 0 they hold for any δ ≥ 0, and at the loop's
+# last δ (1e-10 … 1e-16) each row's slack would sit at ~δ from its bound — nearly active, degenerate (pushing
+# among obstacles: 319 iterations to `acceptable`, then `infeasible`; with δ = 1 the point of the row polish)
+POLISH_DELTA = 1.0
 
 
 def attempt_polish(state: LoopState) -> bool:
@@ -137,8 +141,9 @@ def _tightened_by_bounds(
     bound where the side is 0 (lb = ub), so Ipopt holds it by an equality (``fixed_variable_treatment
     make_constraint``) whose multiplier it returns as the variable's bound multipliers; a side shared by
     pairs is one variable, fixed once.  The relaxation rows stay: with a side of each pair at 0 they read
-    0 ≤ δ and are inactive.  No row is added, so the loop's cached file (and live process) solves it — no
-    ``.nl`` written, no process started.  ν of a side ``v - lb`` is zL - zU of ``v``, of ``ub - v`` zU - zL.
+    0 ≤ δ, and δ is :data:`POLISH_DELTA` meanwhile, so they are inactive.  No row is added, so the loop's
+    cached file (and live process) solves it — no ``.nl`` written, no process started.  ν of a side
+    ``v - lb`` is zL - zU of ``v``, of ``ub - v`` zU - zL.
     None (nothing changed) when the file's equality rows would outnumber the variables left free: Ipopt
     then takes no fixed variable as a row (it relaxes their bounds, whose multipliers are no ν), and the rows
     of :func:`tightened_solve` are needed."""
@@ -156,7 +161,8 @@ def _tightened_by_bounds(
     if not _enough_freedom(state, fixed):
         _unfix(fixed)
         return None
-    cache = state.cache
+    cache, delta = state.cache, record.delta.value
+    record.delta.set_value(POLISH_DELTA)  # the relaxation rows far from active (a slack of ~δ is not)
     try:
         if cache is not None:
             cache.note_bounds(variables)
@@ -176,6 +182,7 @@ def _tightened_by_bounds(
         multipliers = {name: (nu(pair[0]), nu(pair[1])) for name, pair in both.items() if len(pair) == 2}
     finally:
         _unfix(fixed)
+        record.delta.set_value(delta)
         if cache is not None:
             cache.note_bounds(variables)
     return run, res, multipliers
