@@ -104,24 +104,9 @@ def solve_ours(problem: str, setting: str, stages: int, recipe: str = "default")
 # -- nosnoc -------------------------------------------------------------------------------------------------------
 def solve_nosnoc(problem: str, setting: str, stages: int) -> dict[str, Any]:
     """nosnoc's solution of the same problem, in the same dictionary as :func:`solve_ours`."""
-    import casadi as ca
-    import nosnoc
-
-    _, per_stage, tf, x0, index, rhs, names = PROBLEMS[problem]
-    ncp, fesd = SETTINGS[setting]
+    names = PROBLEMS[problem][6]
     start = time.perf_counter()
-    x, u = ca.SX.sym("x", len(names)), ca.SX.sym("u")
-    xs = [x[i] for i in range(len(names))]
-    kw = {"cos": ca.cos, "sin": ca.sin} if problem == "cartpole" else {}
-    f = [ca.vertcat(*rhs(xs, u, sign, **kw)) for sign in (1.0, -1.0)]
-    model = nosnoc.NosnocModel(x=x, F=[ca.horzcat(*f)], S=[np.array([[1], [-1]])], c=[x[index]], x0=x0, u=u)
-    ocp = _nosnoc_ocp(problem, x, u)
-    opts = nosnoc.NosnocOpts()
-    opts.irk_scheme = nosnoc.IrkSchemes.RADAU_IIA
-    opts.n_s, opts.use_fesd, opts.comp_tol, opts.print_level = ncp, fesd, TOL, 0
-    opts.step_equilibration = nosnoc.StepEquilibrationMode.L2_RELAXED_SCALED
-    opts.N_stages, opts.N_finite_elements, opts.terminal_time = stages, per_stage, tf
-    solver = nosnoc.NosnocSolver(opts, model, ocp)
+    solver = nosnoc_solver(problem, setting, stages)
     out = solver.solve()
     seconds = time.perf_counter() - start
     theta = np.array([np.asarray(t).ravel()[0] for t in out["theta_list"]])
@@ -139,6 +124,26 @@ def solve_nosnoc(problem: str, setting: str, stages: int) -> dict[str, Any]:
         "u": np.asarray(out["u_list"], dtype=float).ravel(),
         "theta": theta,
     }
+
+
+def nosnoc_solver(problem: str, setting: str, stages: int) -> Any:
+    """nosnoc's solver of the case at the matched settings (module docstring): its NLP is ``solver.problem``."""
+    import casadi as ca
+    import nosnoc
+
+    _, per_stage, tf, x0, index, rhs, names = PROBLEMS[problem]
+    ncp, fesd = SETTINGS[setting]
+    x, u = ca.SX.sym("x", len(names)), ca.SX.sym("u")
+    xs = [x[i] for i in range(len(names))]
+    kw = {"cos": ca.cos, "sin": ca.sin} if problem == "cartpole" else {}
+    f = [ca.vertcat(*rhs(xs, u, sign, **kw)) for sign in (1.0, -1.0)]
+    model = nosnoc.NosnocModel(x=x, F=[ca.horzcat(*f)], S=[np.array([[1], [-1]])], c=[x[index]], x0=x0, u=u)
+    opts = nosnoc.NosnocOpts()
+    opts.irk_scheme = nosnoc.IrkSchemes.RADAU_IIA
+    opts.n_s, opts.use_fesd, opts.comp_tol, opts.print_level = ncp, fesd, TOL, 0
+    opts.step_equilibration = nosnoc.StepEquilibrationMode.L2_RELAXED_SCALED
+    opts.N_stages, opts.N_finite_elements, opts.terminal_time = stages, per_stage, tf
+    return nosnoc.NosnocSolver(opts, model, _nosnoc_ocp(problem, x, u))
 
 
 def _nosnoc_ocp(problem: str, x: Any, u: Any) -> Any:

@@ -57,6 +57,7 @@ from pyomo_robocop.solve.mpcc_options import (  # noqa: F401  (DEFAULT_IPOPT ...
 from pyomo_robocop.solve.mpcc_step import LoopState, objective_values, progress_display
 from pyomo_robocop.solve.nl_cache import NlCache
 from pyomo_robocop.solve.warm_start import declare_suffixes, save_point, warm_start_mode
+from pyomo_robocop.transform.compact import CompactError, get_compact, restore_eliminated
 from pyomo_robocop.transform.complementarity import (
     PENALTY_RELAXATIONS,
     ComplementarityError,
@@ -182,6 +183,7 @@ def solve_mpcc_config(model: pe.Block, config: ConfigDict) -> MpccResult:
             else:
                 run_outer_loop(state)
             res = finish(state)
+        restore_eliminated(model)  # robocop.compact's variables: their expressions' values at the point
     finally:
         if own is not None:
             own.close()  # the loop's live ipopt process, if any
@@ -242,6 +244,12 @@ def solve_ocp_mpcc(tr: Any, relaxation: str | None = None, *, preset: str | None
 
     config = mpcc_options(preset, relaxation=relaxation, **options)
     model = tr.model
+    if _compacts(tr, config.compact):
+        try:
+            pe.TransformationFactory("robocop.compact").apply_to(model)
+        except CompactError:
+            if config.compact is True:
+                raise  # "auto" solves the model as it is (robocop.compact leaves a refused model untouched)
     if get_relaxation(model) is None:
         transform = _ocp_transform_options(tr, config.relaxation or "scholtes")
         transform.update(config.transform_options)
@@ -266,6 +274,17 @@ def solve_ocp_mpcc(tr: Any, relaxation: str | None = None, *, preset: str | None
     result = Result.from_transcription(tr, out.status, out.message, out.objective, out.iterations, timing, info)
     # a mode-sequence transcription adds physical time, the mode index and the durations
     return tr.annotate(result) if hasattr(tr, "annotate") else result
+
+
+def _compacts(tr: Any, given: str | bool) -> bool:
+    """Whether :func:`solve_ocp_mpcc` applies ``robocop.compact`` first: ``compact=True``, or "auto" on the
+    nonsmooth routes (the models whose δ steps start from the point only: ``OCP.switched``, ``robocop.fesd``)
+    of the direct layout; never twice, nor to a model already relaxed."""
+    if get_compact(tr.model) is not None or get_relaxation(tr.model) is not None or given is False:
+        return False
+    if given == "auto":
+        return tr.method == "direct" and warm_start_mode(tr.model, "auto") == "primal"
+    return True
 
 
 def _ocp_transform_options(tr: Any, relaxation: str) -> dict[str, Any]:

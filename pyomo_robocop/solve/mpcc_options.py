@@ -63,6 +63,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         "tol_measure": "product",
         "polish": False,
         "warm_start": "primal",
+        # the direct layout the recipe was measured on: with robocop.compact its FESD runs took twice the
+        # iterations, and the motor's lost its second switch (benchmarks/nonsmooth_layouts.py's notes)
+        "compact": False,
         "options": NOSNOC_IPOPT,
     },
 }
@@ -124,6 +127,10 @@ def _delta_range(value: Any) -> tuple[float, float]:
 
 def _optional_bool(value: Any) -> bool | None:
     return None if value is None else Bool(value)
+
+
+def _auto_or_bool(value: Any) -> str | bool:
+    return "auto" if value == "auto" else Bool(value)
 
 
 def _ipopt_options(value: Any) -> dict[str, Any]:
@@ -214,6 +221,12 @@ def _declare_run(config: ConfigDict) -> None:
         "progress", ConfigValue(None, _optional_bool, f"per-step line: True, False, None after {PROGRESS_AFTER} s")
     )
     add("tee", ConfigValue(False, Bool, "log each Ipopt run's output (INFO, after the run)"))
+    add(
+        "compact",
+        ConfigValue(
+            "auto", _auto_or_bool, "solve_ocp_mpcc: robocop.compact first (auto: switched/FESD, direct layout)"
+        ),
+    )
     add(
         "nl_cache",
         ConfigValue(

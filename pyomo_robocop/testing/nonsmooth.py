@@ -30,8 +30,8 @@ CARTPOLE_REF = (0.0, np.pi, 0.0, 0.0)
 CARTPOLE_Q = (10.0, 100.0, 1.0, 1.0)
 CARTPOLE_Q_TERMINAL = (500.0, 100.0, 10.0, 10.0)
 # start points: "zero" (θ = λ = μ = 0, states 0: the package's defaults); "nosnoc" (nosnoc's own: every state at
-# x(0), θ = λ = ½, μ = 1) — the name maps to OCP.switched's start
-GUESSES = {"zero": "zero", "nosnoc": "uniform"}
+# x(0), θ = λ = ½, μ = 1); "uniform" (θ = λ = ½, μ = 1, states 0) — the name maps to OCP.switched's start
+GUESSES = {"zero": "zero", "nosnoc": "uniform", "uniform": "uniform"}
 
 
 def motor_rhs(x: Any, u: Any, sign: float) -> list:

@@ -6,6 +6,7 @@ from pyomo_robocop.transform.collision import (
     add_user_objects,
     get_collision,
 )
+from pyomo_robocop.transform.compact import CompactError, CompactLayout, get_compact, restore_eliminated
 from pyomo_robocop.transform.complementarity import (
     RELAXATIONS,
     ComplementarityError,
@@ -19,6 +20,10 @@ from pyomo_robocop.transform.mode_sequence import ModeSequence, ModeSequenceTran
 
 __all__ = [
     "CollisionError",
+    "CompactError",
+    "CompactLayout",
+    "get_compact",
+    "restore_eliminated",
     "RELAXATIONS",
     "discretize",
     "Fesd",

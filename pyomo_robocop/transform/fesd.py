@@ -75,6 +75,7 @@ from pyomo.mpec import Complementarity, complements
 
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.model.grid import time_scale
+from pyomo_robocop.transform.compact import get_compact
 from pyomo_robocop.transform.config import config_from_table
 from pyomo_robocop.transform.fesd_layout import Layout, read_layout, side_value
 from pyomo_robocop.transform.fesd_sums import add_summed_pairs, lifted_indicators
@@ -245,6 +246,8 @@ class FiniteElementsWithSwitchDetection(Transformation):
             raise FesdError(f"robocop.fesd: {' '.join(str(err).split())}") from None
         if get_fesd(model) is not None:
             raise FesdError(f"robocop.fesd was already applied to {model.name}")
+        if get_compact(model) is not None:
+            raise FesdError(f"robocop.fesd must come before robocop.compact, which {model.name} was given")
         layout = read_layout(model, config.time, config.running_cost, FesdError)
         scale = _time_scale(model, config.time_scale, layout)
         groups = _groups(len(layout.nominal) - 1, config.elements_per_group)
