@@ -3,16 +3,18 @@
 Our default route (``solve_ocp_mpcc`` with its defaults but for the layout, as ``benchmarks/nonsmooth_nosnoc.py``'s
 "ours" rows) on the same cases, one variant at a time:
 
-``direct``      the direct layout as transcribed (``compact=False``), θ = λ = μ = 0 (``start="zero"``);
+``direct``      the default route before session 12: the direct layout as transcribed (``compact=False``),
+                θ = λ = μ = 0 (``start="zero"``);
 ``pyomo.dae``   ``transcribe(..., method="pyomo.dae")``: pyomo.dae's merged layout (an element's start state is
                 the previous element's last point; ẋ still a ``DerivativeVar`` with its discretisation rows);
-``compact``     the default since this benchmark was written (the δ loop's ``compact="auto"``): the direct
-                layout given ``robocop.compact`` after ``robocop.fesd``: ẋ at the collocation points
+``compact``     the direct layout given ``robocop.compact`` after ``robocop.fesd``: ẋ at the collocation points
                 replaced by the collocation polynomial's derivative (1/h)·Σ_j D_jk x_j, the element start
                 states of Radau by the previous element's last point, a held control by its interval's first
                 value — nosnoc's NLP in size;
 ``compact starts``  the same with ẋ kept (``derivatives=False``);
-``uniform``     the direct layout from θ = λ = ½, μ = 1 (``start="uniform"``, states 0) with δ0 = 1.
+``uniform``     the direct layout from θ = λ = ½, μ = 1 (``start="uniform"``, states 0) with δ0 = 1;
+``default``     the package's defaults now: compacted by the δ loop (``compact="auto"``) from ``OCP.switched``'s
+                ``start="balanced"`` (θ = ½, λ = 2, μ = −2: products 1, so the automatic δ0 is 1).
 
 Printed per case and variant: the NLP's size (variables, rows, Jacobian nonzeros of the first relaxed
 problem, as its ``.nl`` says; nosnoc's from its CasADi NLP), J, solves, Ipopt iterations, Ipopt's seconds
@@ -42,7 +44,7 @@ import pyomo_robocop as prc
 from pyomo_robocop.testing import nonsmooth as ns
 from pyomo_robocop.transform.fesd import get_fesd
 
-VARIANTS = ("direct", "pyomo.dae", "compact", "compact starts", "uniform")
+VARIANTS = ("direct", "pyomo.dae", "compact", "compact starts", "uniform", "default")
 
 
 def build(problem: str, setting: str, variant: str) -> Any:
@@ -50,12 +52,12 @@ def build(problem: str, setting: str, variant: str) -> Any:
     stages, per_stage, tf, *_ = PROBLEMS[problem]
     ncp, fesd = SETTINGS[setting]
     builder = ns.motor_friction_ocp if problem == "motor" else ns.cartpole_friction_ocp
-    ocp = builder(stages, per_stage, tf, guess="uniform" if variant == "uniform" else "zero")
+    ocp = builder(stages, per_stage, tf, guess={"uniform": "uniform", "default": "default"}.get(variant, "zero"))
     tr = ocp.transcribe("radau", ncp, method="pyomo.dae" if variant == "pyomo.dae" else "direct")
     if fesd:
         pe.TransformationFactory("robocop.fesd").apply_to(tr.model, elements_per_group=per_stage)
-    if variant.startswith("compact"):
-        pe.TransformationFactory("robocop.compact").apply_to(tr.model, derivatives=variant == "compact")
+    if variant in ("compact", "compact starts", "default"):  # "default": as the δ loop would (compact="auto")
+        pe.TransformationFactory("robocop.compact").apply_to(tr.model, derivatives=variant != "compact starts")
     return tr
 
 
@@ -85,7 +87,7 @@ def solve(problem: str, setting: str, variant: str) -> dict[str, Any]:
     start = time.perf_counter()
     tr = build(problem, setting, variant)
     # the δ loop compacts switched models itself (compact="auto"): the other variants keep their layout
-    extra = {"compact": False} | ({"delta0": 1.0} if variant == "uniform" else {})
+    extra = {} if variant == "default" else {"compact": False} | ({"delta0": 1.0} if variant == "uniform" else {})
     res = prc.solve_ocp_mpcc(tr, tol=TOL, progress=False, **extra)
     seconds = time.perf_counter() - start
     record = get_fesd(tr.model)

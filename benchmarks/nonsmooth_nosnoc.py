@@ -59,18 +59,19 @@ TOL = 1e-6
 def solve_ours(problem: str, setting: str, stages: int, recipe: str = "default") -> dict[str, Any]:
     """Our solution: J, residual, element boundaries, boundary states, stage controls, θ₊ per element.
 
-    ``recipe`` "default": the package's defaults (the δ loop's automatic δ0, warm starts with multipliers,
-    ``tol`` on both residual measures, polishing; θ = λ = 0; FESD's pairs form); "nosnoc": nosnoc's own choices
+    ``recipe`` "default": the package's defaults (the δ loop's automatic δ0, each step from the point only,
+    ``tol`` on both residual measures, polishing; the compacted layout, robocop.compact; ``OCP.switched``'s
+    balanced start θ = ½, λ = 2, μ = −2; FESD's pairs form); "nosnoc": nosnoc's own choices
     restated — ``preset="nosnoc"`` (σ0 = 1, ×0.1, primal start only, adaptive μ, stop on max G·H ≤ tol, no
-    polishing), its start point (states at x(0), θ = λ = ½, μ = 1), FESD's summed cross complementarity (its
-    SUM_LAMBDAS_COMPLEMENT_WITH_EVERY_THETA), its step-equilibration weight (ρ_h = 1 s², our ρ = ĥ²) and no
-    cross pairs on the fixed Radau grid (nosnoc has none there)."""
+    polishing, the direct layout), its start point (states at x(0), θ = λ = ½, μ = 1), FESD's summed cross
+    complementarity (its SUM_LAMBDAS_COMPLEMENT_WITH_EVERY_THETA), its step-equilibration weight (ρ_h = 1 s²,
+    our ρ = ĥ²) and no cross pairs on the fixed Radau grid (nosnoc has none there)."""
     _, per_stage, tf, *_ = PROBLEMS[problem]
     ncp, fesd = SETTINGS[setting]
     nosnoc_like = recipe == "nosnoc"
     start = time.perf_counter()
     build = ns.motor_friction_ocp if problem == "motor" else ns.cartpole_friction_ocp
-    tr = build(stages, per_stage, tf, guess="nosnoc" if nosnoc_like else "zero").transcribe("radau", ncp)
+    tr = build(stages, per_stage, tf, guess="nosnoc" if nosnoc_like else "default").transcribe("radau", ncp)
     if fesd:
         # nosnoc's ρ_h = 1 weighs (h_e − h_{e−1})² in s²; ours divides the difference by ĥ first: ρ = ρ_h·ĥ²
         h = tf / (stages * per_stage)

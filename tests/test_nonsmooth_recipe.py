@@ -42,7 +42,7 @@ def test_the_uniform_start():
     tr = ns.motor_friction_ocp(2, 1, guess="nosnoc").transcribe("radau", 1)
     values = {(idx[-1]): tr.model.ocp.y[idx].value for idx in tr.model.ocp.y}
     assert values == {0: 0.5, 1: 0.5, 2: 0.5, 3: 0.5, 4: 1.0}  # θ₊, θ₋, λ₊, λ₋, μ
-    zero = ns.motor_friction_ocp(2, 1).transcribe("radau", 1)
+    zero = ns.motor_friction_ocp(2, 1, guess="zero").transcribe("radau", 1)
     assert {tr.value for tr in zero.model.ocp.y.values()} == {0.0}
     ocp = prc.OCP(T=2, tf=1.0)
     ocp.state("v", start=0.0)

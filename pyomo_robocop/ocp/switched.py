@@ -34,7 +34,7 @@ import numpy as np
 from pyomo_robocop.problem import ProblemError
 
 FORMS = ("stewart", "step")
-STARTS = ("zero", "uniform")
+STARTS = ("balanced", "zero", "uniform")
 
 
 def add_filippov(
@@ -44,14 +44,16 @@ def add_filippov(
     signs: Sequence[Sequence[float]],
     dynamics: Mapping[str, Sequence[Callable[[Any], Any]]],
     form: str = "stewart",
-    start: str = "zero",
+    start: str | None = None,
 ) -> list[str]:
     """Declare the Filippov system on ``ocp`` in Stewart's or the step form (module docstring); returns the
     names of the mode weights θ (Stewart) or of the step functions α (step).  ``start`` the initial guess of
-    Stewart's variables: ``"zero"`` θ = λ = μ = 0 (below), ``"uniform"`` θ = λ = 1/n_modes, μ = 1 (nosnoc's
+    Stewart's variables (:data:`STARTS`; None: ``"balanced"``, the step form ``"zero"``): ``"balanced"``
+    θ = 1/n, λ = n, μ = −n (n modes), ``"zero"`` θ = λ = μ = 0, ``"uniform"`` θ = λ = 1/n, μ = 1 (nosnoc's
     guess, σ0/n with σ0 = 1)."""
     if form not in FORMS:
         raise ProblemError(f"{name}: form={form!r} is not one of {', '.join(FORMS)}")
+    start = start or ("zero" if form == "step" else "balanced")
     if start not in STARTS or (form == "step" and start != "zero"):
         raise ProblemError(f"{name}: start={start!r} is not one of {', '.join(STARTS)} (step form: 'zero')")
     S = np.asarray(signs, dtype=float)
@@ -68,13 +70,10 @@ def add_filippov(
             raise ProblemError(f"{name}: dynamics[{state!r}] must be {n_modes} functions of v, one per mode")
     if form == "step":
         return _add_step(ocp, name, switching, S, dynamics)
-    # θ = λ = 0 at the start: the guess does not say which mode is active (a biactive pair), so the δ loop's
-    # automatic δ0 starts loose (1); from θ = 1/n, λ = 0 it would start at 1e-4 and, on the friction cart-pole,
-    # never leave the start point where static friction holds the cart (J = 6471.76 against 1259.95)
-    guess = 1.0 / n_modes if start == "uniform" else 0.0
-    theta = [ocp.algebraic(f"{name}_theta{i}", lb=0.0, ub=1.0, init=guess) for i in range(n_modes)]
-    lam = [ocp.algebraic(f"{name}_lambda{i}", lb=0.0, init=guess) for i in range(n_modes)]
-    mu = ocp.algebraic(f"{name}_mu", init=1.0 if start == "uniform" else 0.0)
+    theta_0, lambda_0, mu_0 = _stewart_start(start, n_modes)
+    theta = [ocp.algebraic(f"{name}_theta{i}", lb=0.0, ub=1.0, init=theta_0) for i in range(n_modes)]
+    lam = [ocp.algebraic(f"{name}_lambda{i}", lb=0.0, init=lambda_0) for i in range(n_modes)]
+    mu = ocp.algebraic(f"{name}_mu", init=mu_0)
 
     def indicator(v: Any, i: int) -> Any:
         values = _checked_values(name, switching, v, S.shape[1])
@@ -87,6 +86,18 @@ def add_filippov(
     for state, rhs in dynamics.items():
         ocp.set_der(state, lambda v, rhs=rhs: sum(getattr(v, t) * f(v) for t, f in zip(theta, rhs)))
     return theta
+
+
+def _stewart_start(start: str, n_modes: int) -> tuple[float, float, float]:
+    """(θ, λ, μ) of a start.  The δ loop's automatic δ0 must start loose (1) when the guess says nothing about
+    the active mode: from θ = 1/n, λ = 0 it would start at 1e-4 and, on the friction cart-pole, never leave
+    the start point where static friction holds the cart (J = 6471.76 against 1259.95).  "zero" does it by
+    biactive pairs (θ = λ = 0), "balanced" by products θ·λ = 1 — with Σθ = 1 and g − λ − μ = 0 holding
+    where c(x) = 0, so Ipopt's first solve starts nearer a solution (motor with friction on Radau 2: 76 → 20
+    iterations; over the loop, compacted, 294 → 238, the cart-pole's Radau 2 + FESD 442 → 369, the same J;
+    ``benchmarks/nonsmooth_layouts.py``); "uniform" is nosnoc's (products 1/n², δ0 1/n² unless given)."""
+    n = float(n_modes)
+    return {"balanced": (1.0 / n, n, -n), "zero": (0.0, 0.0, 0.0), "uniform": (1.0 / n, 1.0 / n, 1.0)}[start]
 
 
 def _checked_values(name: str, switching: Callable, v: Any, n_c: int) -> list:

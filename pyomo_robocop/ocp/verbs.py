@@ -216,12 +216,12 @@ class OCP:
         signs: Any,
         dynamics: dict[str, list[Callable]],
         form: str = "stewart",
-        start: str = "zero",
+        start: str | None = None,
     ):
         """Filippov dynamics (:mod:`pyomo_robocop.ocp.switched`): ``switching(v)`` the n_c switching functions,
         ``signs`` one row of signs per mode, ``dynamics`` {state: one function per mode}; ``form`` "stewart"
-        (mode weights θ) or "step" (step functions α of the c_j); ``start`` "zero" or "uniform" (Stewart's
-        initial guess).  Returns the names of θ (or α)."""
+        (mode weights θ) or "step" (step functions α of the c_j); ``start`` Stewart's initial guess: "balanced"
+        (the default), "zero" or "uniform".  Returns the names of θ (or α)."""
         names = add_filippov(self, name, switching, signs, dynamics, form, start)
         self._switched.append(name)
         return names

@@ -29,9 +29,10 @@ CARTPOLE_STATES = ("p", "theta", "v", "omega")
 CARTPOLE_REF = (0.0, np.pi, 0.0, 0.0)
 CARTPOLE_Q = (10.0, 100.0, 1.0, 1.0)
 CARTPOLE_Q_TERMINAL = (500.0, 100.0, 10.0, 10.0)
-# start points: "zero" (θ = λ = μ = 0, states 0: the package's defaults); "nosnoc" (nosnoc's own: every state at
-# x(0), θ = λ = ½, μ = 1); "uniform" (θ = λ = ½, μ = 1, states 0) — the name maps to OCP.switched's start
-GUESSES = {"zero": "zero", "nosnoc": "uniform", "uniform": "uniform"}
+# start points: "default" (states 0, OCP.switched's default start: "balanced", θ = ½, λ = 2, μ = −2); "zero"
+# (θ = λ = μ = 0, states 0: the defaults before session 12); "nosnoc" (nosnoc's own: every state at x(0),
+# θ = λ = ½, μ = 1); "uniform" (θ = λ = ½, μ = 1, states 0) — the name maps to OCP.switched's start
+GUESSES = {"default": None, "zero": "zero", "nosnoc": "uniform", "uniform": "uniform"}
 
 
 def motor_rhs(x: Any, u: Any, sign: float) -> list:
@@ -48,10 +49,10 @@ def motor_rhs(x: Any, u: Any, sign: float) -> list:
 
 
 def motor_friction_ocp(
-    stages: int = 30, elements_per_stage: int = 2, tf: float = 0.08, guess: str = "zero"
+    stages: int = 30, elements_per_stage: int = 2, tf: float = 0.08, guess: str = "default"
 ) -> OCP:
     """The motor with friction on ``stages × elements_per_stage`` elements over [0, tf], u constant per stage;
-    ``guess`` the start point: ``"zero"`` everything 0, ``"nosnoc"`` nosnoc's (:data:`GUESSES`)."""
+    ``guess`` the start point (:data:`GUESSES`)."""
     ocp = OCP(T=stages * elements_per_stage, tf=tf)
     for name, end in zip(MOTOR_STATES, MOTOR_TARGET):
         ocp.state(name, start=0.0, end=end)
@@ -86,7 +87,7 @@ def cartpole_rhs(x: Any, u: Any, sign: float, cos: Any = np.cos, sin: Any = np.s
 
 
 def cartpole_friction_ocp(
-    stages: int = 20, elements_per_stage: int = 2, tf: float = 5.0, guess: str = "zero"
+    stages: int = 20, elements_per_stage: int = 2, tf: float = 5.0, guess: str = "default"
 ) -> OCP:
     """The cart-pole with friction on ``stages × elements_per_stage`` elements, u constant per stage; ``guess``
     the start point (:data:`GUESSES`)."""
