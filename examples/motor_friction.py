@@ -12,8 +12,10 @@ J = 1.1515203, nosnoc's own value — the issue's "1.1504 vs 1.1515" is two loca
 The controls re-simulated with scipy's event-detecting ``solve_ivp`` change the sign of v1 at t = 0.03576 s
 and 0.05114 s; the grid puts both switches on element boundaries (0.03600, 0.05067 s), final-state error of
 the re-simulation 0.373.  Radau with two points and switch detection (``robocop.fesd``, Σh fixed per control
-stage, :func:`solve_fesd`): J = 0.853962, switches 0.035745 and 0.046945 s against the re-simulated
-0.035743 and 0.046936 (errors ≤ 1e-5 s), final-state error 0.0136 (nosnoc's FESD on the same settings: 0.110).
+stage, :func:`solve_fesd`; the δ loop compacts the layout, ``robocop.compact``): J = 0.864045, switches
+0.035525 and 0.042667 s against the re-simulated 0.035525 and 0.042663 (errors ≤ 5e-6 s), final-state error
+0.0138 (nosnoc's FESD on the same settings: 0.110).  On the direct layout (``compact=False``) the loop ends at
+another local point: J = 0.853962, switches within 1e-5 s, final-state error 0.0136.
 
 Run: ``python examples/motor_friction.py``.
 """

@@ -74,6 +74,10 @@ def test_order_options_and_refusals():
         pe.TransformationFactory("robocop.fesd").apply_to(tr.model)
     with pytest.raises(CompactError, match="already applied"):
         compact(tr)
+    relaxed = ns.motor_friction_ocp(3, 2, 0.08).transcribe("radau", 2)
+    pe.TransformationFactory("robocop.complementarity").apply_to(relaxed.model)
+    with pytest.raises(CompactError, match="before robocop.complementarity"):
+        compact(relaxed)
     with pytest.raises(CompactError, match="derivatives"):
         compact(ns.motor_friction_ocp(3, 2, 0.08).transcribe("radau", 2), derivatives="sometimes")
     kept = compact(ns.motor_friction_ocp(3, 2, 0.08).transcribe("radau", 2), starts=False, holds=False)

@@ -95,3 +95,18 @@ def test_the_step_form_refuses_what_it_cannot_write():
         block(0.0, 0.0, form="step", signs=[[1, 0], [-1, 0]], switching=lambda v: [v.v, v.p])
     with pytest.raises(prc.ProblemError, match="form='magic'"):
         block(0.0, 0.0, form="magic")
+
+
+def test_the_balanced_start_is_stewarts_default_and_starts_the_loop_loose():
+    """start="balanced" (the default): θ = 1/n, λ = n, μ = −n — every product θλ = 1, so the automatic δ0 is
+    the top of its range (1), with Σθ = 1 and the indicator rows holding at v = 0."""
+    from pyomo_robocop.testing import nonsmooth as ns
+
+    tr = ns.motor_friction_ocp(2, 1).transcribe("radau", 1)
+    values = {idx[-1]: tr.model.ocp.y[idx].value for idx in tr.model.ocp.y}
+    assert values == {0: 0.5, 1: 0.5, 2: 2.0, 3: 2.0, 4: -2.0}  # θ₊, θ₋, λ₊, λ₋, μ
+    res = prc.solve_ocp_mpcc(ns.motor_friction_ocp().transcribe("radau", 1), tol=1e-6, progress=False)
+    assert res.status == "optimal" and res.info["trace"]["delta"].iloc[0] == 1.0
+    assert res.objective == pytest.approx(1.15152, abs=5e-6)  # the local optimum of δ0 = 1, as from zero
+    with pytest.raises(prc.ProblemError, match="step form"):
+        prc.OCP(T=2, tf=1.0).switched("f", lambda v: [v.x], [[1], [-1]], {}, form="step", start="balanced")

@@ -47,6 +47,7 @@ from pyomo.repn import generate_standard_repn
 from pyomo_robocop._pyomo_compat import complementarity_arguments
 from pyomo_robocop.errors import RobocopError
 from pyomo_robocop.model.grid import element_grid
+from pyomo_robocop.transform.complementarity import get_relaxation
 from pyomo_robocop.transform.config import config_from_table
 
 FREE_STARTS = ("radau", "implicit_euler", "explicit_euler")
@@ -112,6 +113,8 @@ class CompactLayout(Transformation):
             raise CompactError(f"robocop.compact needs the package's direct layout; {model.name} is not one")
         if get_compact(model) is not None:
             raise CompactError(f"robocop.compact was already applied to {model.name}")
+        if get_relaxation(model) is not None:  # its measured pairs would read the eliminated variables' values
+            raise CompactError(f"robocop.compact must come before robocop.complementarity, which {model.name} had")
         record, moves = Compact(), []
         starts = _starts(ocp, moves) if config.starts and grid.scheme in FREE_STARTS else {}
         holds = _defined(ocp.component("control_hold"), lambda row: row.expr.args[0]) if config.holds else {}
