@@ -236,7 +236,9 @@ def solve_ocp_mpcc(tr: Any, relaxation: str | None = None, *, preset: str | None
 
     Pairs are grouped per finite element for ``scholtes_sum`` and the penalty forms weight each pair by
     its element width h_t (PyRoboCOP's ``compl=2`` term h_t·Σφ/δ).  ``preset`` and ``options`` as for
-    :func:`solve_mpcc`.  Returns a :class:`~pyomo_robocop.results.Result`: status ``"optimal"`` only when
+    :func:`solve_mpcc`; ``compact`` ("auto", the default) applies ``robocop.compact`` first to the models of
+    ``OCP.switched`` and ``robocop.fesd`` on the direct layout (:func:`_compacts`).
+    Returns a :class:`~pyomo_robocop.results.Result`: status ``"optimal"`` only when
     Ipopt converged and the residual is ≤ ``tol``; ``Result.info`` holds ``mpcc`` (the :class:`MpccResult`),
     ``trace``, ``certificate``, ``residual``, ``delta``, ``relaxation`` and ``rule`` (its name, or "callable").
     """
