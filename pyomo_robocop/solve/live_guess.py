@@ -14,7 +14,8 @@ sent with
 * the multipliers the last solve returned where the last request started from the multipliers the solve before
   returned (a warm re-solve's carried ``dual`` / ``ipopt_z*_in``), and none where it started from none;
 
-and everything is read and checked from the model *while ipopt solves* (:meth:`LiveGuess.check`).  When all of
+and everything is read and checked from the model *while ipopt solves* (:meth:`LiveGuess.check_bounds`,
+:meth:`LiveGuess.check_starts`).  When all of
 it agrees, the reply is the one the checked request would have had, bit for bit: the same numbers were sent.
 When anything differs (a bound changed behind the owner's back, a suffix set by hand, a component added), the
 reply is dropped and the request sent again as a plain live solve would send it — one solve's time lost, once:
@@ -76,11 +77,15 @@ class LiveGuess:
                 return None
         return tuple(out)
 
-    def check(self, bounds: tuple[np.ndarray, np.ndarray], starts: tuple, sent: tuple) -> None:
-        """Raise :class:`~pyomo_robocop.solve.nl_segments.Changed` unless the model's own variable ``bounds`` and
-        ``starts`` are the guessed ones (``sent``: the starts sent)."""
+    def check_bounds(self, bounds: tuple[np.ndarray, np.ndarray]) -> None:
+        """Raise :class:`~pyomo_robocop.solve.nl_segments.Changed` unless the model's own variable ``bounds``
+        are the guessed ones."""
         if not (np.array_equal(bounds[0], self.xl) and np.array_equal(bounds[1], self.xu)):
             raise Changed("a variable's bounds changed without note_bounds")
+
+    @staticmethod
+    def check_starts(starts: tuple, sent: tuple) -> None:
+        """Raise :class:`Changed` unless the model's own ``starts`` are those ``sent``."""
         for name, own, guessed in zip(LIVE_STARTS, starts, sent):
             if own is guessed:
                 continue

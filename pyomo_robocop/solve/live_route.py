@@ -76,7 +76,7 @@ class LiveRoute:
                         return IpoptRun("time_limit", message, None, None, {}, "", exe.path)
         self._guess = None
         self.load_held(carry=True)  # the checked route reads the model: it holds the last solution again
-        child = child_environment(env, NlFile(None, [], [], ""), [])
+        child = _child(env)
         try:
             if self._live_current(server, child):
                 self.last_write = "live"
@@ -115,7 +115,7 @@ class LiveRoute:
     ) -> IpoptRun:
         """A live solve whose variable bounds and ``starts`` are guessed (:class:`LiveGuess`) and checked with
         the rest while ipopt solves; raises ``Changed`` (its reply dropped) when they were not the model's."""
-        c, held = self._cached, self.held
+        held = self.held
         if held is None:
             values = self._values()
             x0 = start_array(values)
@@ -127,12 +127,13 @@ class LiveRoute:
         gl, gu = self._row_bounds()
 
         def check() -> None:
-            same_environment(child_environment(env, NlFile(None, [], [], ""), []), self._server_env)
-            now, then = self._fingerprint(), c["fingerprint"]
-            changed = [part for part in now if now[part] != then[part]]
+            same_environment(_child(env), self._server_env)
+            changed = self._changed()
             if changed:
                 raise Changed(f"changed since the cached write: {', '.join(changed)}")
-            guess.check(self._var_bounds(), self._starts() if held is None else starts, starts)
+            guess.check_bounds(self._var_bounds())
+            if held is None:  # (a held point's multipliers are the start by definition)
+                guess.check_starts(self._starts(), starts)
 
         prepared = time.perf_counter() - start
         reply = self._server.solve(
@@ -230,8 +231,7 @@ class LiveRoute:
         if self._server_env != child:
             self.last_reason = "the environment of the ipopt process changed"
             return False
-        now, then = self._fingerprint(), self._cached["fingerprint"]
-        changed = [part for part in now if now[part] != then[part]]
+        changed = self._changed()
         if changed:
             self.last_reason = f"changed since the cached write: {', '.join(changed)}"
         return not changed
@@ -303,3 +303,8 @@ class LiveRoute:
                 self._server.close()
             self._server, self._server_env, self._key = None, None, None
         self._guess = None
+
+
+def _child(env: dict[str, str | None] | None) -> dict[str, str]:
+    """The live process's whole environment for the caller's ``env`` (as a file-route process would get)."""
+    return child_environment(env, NlFile(None, [], [], ""), [])

@@ -143,8 +143,7 @@ class NlCache(LiveRoute):
         pieces = None
         if self._cached is not None:
             try:
-                now, then = self._fingerprint(), self._cached["fingerprint"]
-                changed = [part for part in now if now[part] != then[part]]
+                changed = self._changed()
                 if changed:
                     raise Changed(f"changed since the cached write: {', '.join(changed)}")
                 pieces = self._render()
@@ -349,6 +348,11 @@ class NlCache(LiveRoute):
                 elif getattr(comp, "ctype", None) in (pe.Var, pe.Constraint, pe.Objective) and comp.is_indexed():
                     raise Changed("a suffix holds an indexed component")
         return out
+
+    def _changed(self) -> list[str]:
+        """The parts of the fingerprint that differ from the cached write's (:meth:`_fingerprint`)."""
+        now, then = self._fingerprint(), self._cached["fingerprint"]
+        return [part for part in now if now[part] != then[part]]
 
     def _fingerprint(self) -> dict[str, tuple]:
         """What must not change for the cached file to stay valid (module docstring), by part."""
